@@ -1,0 +1,239 @@
+"""The autopilot process: one readable pipeline per lockstep frame.
+
+    frame = physics.exchange(out)              # actuator frame N out, state N in (lockstep)
+    est   = estimator.update(frame)            # truth, or complementary filter on sensors
+    sp    = commander.update(frame, est, ...)  # arming, modes, take-off/landing -> setpoint
+    wrench= controller.update(est, sp)         # OS4 laws -> body wrench
+    out   = allocator.allocate(wrench, est)    # mixer -> rotor speeds / PWM (+ saturation)
+    gcs.service(commander.status())            # MAVLink in/out, at its own rates
+
+Simulated time comes only from the physics timestamps. `speedup` paces it to the wall clock
+(1 = real time, 0 = as fast as possible).
+"""
+from __future__ import annotations
+
+import json
+import math
+import signal
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from autopilot.allocation.fixed_rotor_mixer import FixedRotorMixer
+from autopilot.app.physics_link import PhysicsLink, PhysicsLinkTimeout
+from autopilot.app.sensor_frame import StateLineError, parse_state
+from autopilot.commander.commander import Commander
+from autopilot.control.os4_controller import Os4Controller, os4_config_from_params
+from autopilot.estimation.truth import TruthEstimator
+from autopilot.params.store import ParamStore, load_schema
+from autopilot.types import ActuatorCommand, SensorFrame
+from sitl.airframe import Airframe
+from sitl.geo import GeoOrigin
+
+STAGES = ("physics", "parse", "estimator", "commander", "controller", "allocator", "gcs", "pacing")
+
+
+def make_estimator(params, origin: GeoOrigin):
+    kind = int(params["AHRS_EKF_TYPE"])
+    if kind == 10:
+        return TruthEstimator()
+    from autopilot.estimation.complementary import ComplementaryEstimator
+    return ComplementaryEstimator(origin, params)
+
+
+CONTROLLERS = {"os4": (Os4Controller, os4_config_from_params)}
+ALLOCATORS = {"fixed_rotor_mixer": FixedRotorMixer}
+
+
+@dataclass
+class AutopilotOptions:
+    physics_host: str = "127.0.0.1"
+    physics_port: int = 9002
+    speedup: float = 1.0
+    mavlink_urls: tuple[str, ...] = ()
+    sysid: int = 1
+    state_dir: Path | None = None
+    exit_after_s: float | None = None       # stop after this much simulated time (benchmarks)
+    profile_out: Path | None = None
+    physics_timeout_s: float | None = None  # give up if physics never answers (None: wait)
+
+
+class Autopilot:
+    def __init__(self, airframe: Airframe, origin: GeoOrigin, opts: AutopilotOptions):
+        self.af = airframe
+        self.opts = opts
+        self.origin = origin
+        storage = opts.state_dir / "params.parm" if opts.state_dir else None
+        self.params = ParamStore(load_schema(), airframe.parameters, storage)
+        self.params.set("SYSID_THISMAV", opts.sysid, persist=False)
+        self.estimator = make_estimator(self.params, origin)
+        ctl_cls, ctl_cfg = CONTROLLERS[airframe.controller]
+        self.controller = ctl_cls(airframe, ctl_cfg(self.params))
+        self.allocator = ALLOCATORS[airframe.allocator](airframe)
+        self._apply_mixer_limits()
+        self.commander = Commander(airframe, self.params, origin, self.estimator.name)
+        self.params.on_change(self._param_changed)
+        self.gcs = None
+        if opts.mavlink_urls:
+            from autopilot.mavlink.gcs import GcsService
+            self.gcs = GcsService(list(opts.mavlink_urls), opts.sysid, airframe, self.params,
+                                  self.commander)
+        for w in self.params.load_warnings:
+            self.commander.say(4, f"Params: {w}")
+        self.frame_rate = int(self.params["SCHED_LOOP_RATE"])
+        self.out: ActuatorCommand = self.allocator.idle(0.0, False)
+        self.prof = {k: 0.0 for k in STAGES}
+        self.frames = 0
+        self._stop = False
+        self._events = None
+        if opts.state_dir:
+            logdir = Path(opts.state_dir) / "logs"
+            logdir.mkdir(parents=True, exist_ok=True)
+            self._events = open(logdir / "events.txt", "a", buffering=1)
+
+    # ---------------------------------------------------------------- configuration
+    def _apply_mixer_limits(self) -> None:
+        p = self.params
+        if hasattr(self.allocator, "set_limits"):
+            self.allocator.set_limits(p["MOT_SPIN_MIN"], p["MOT_SPIN_MAX"], p["MOT_SPIN_ARM"])
+
+    def _param_changed(self, name: str, value: float) -> None:
+        if name.startswith(("OS4_", "PSC_", "ANGLE_MAX", "WPNAV_", "LOIT_")):
+            cfg = CONTROLLERS[self.af.controller][1](self.params)
+            self.controller.configure(cfg)
+        elif name.startswith("MOT_SPIN"):
+            self._apply_mixer_limits()
+        elif name == "AHRS_EKF_TYPE" and not self.commander.armed:
+            self.estimator = make_estimator(self.params, self.origin)
+            self.commander.estimator_name = self.estimator.name
+            self.commander.say(6, f"Estimator: {self.estimator.name}")
+
+    # ---------------------------------------------------------------- one step
+    def step(self, frame: SensorFrame) -> ActuatorCommand:
+        """The pipeline for one lockstep frame (see module docstring)."""
+        pc = time.perf_counter
+        prof = self.prof
+        t0 = pc()
+        est = self.estimator.update(frame)
+        t1 = pc()
+        dt = 1.0 / self.frame_rate
+        sp = self.commander.update(frame, est, self.estimator.health(),
+                                   self.controller.last_thrust_n, dt)
+        t2 = pc()
+        wrench = self.controller.update(est, sp)
+        t3 = pc()
+        armed = self.commander.armed
+        if sp.kind == 0:      # IDLE
+            out = self.allocator.idle(frame.time_s, armed)
+            self.controller.last_thrust_n = 0.0
+        else:
+            out = self.allocator.allocate(wrench, est, armed)
+            self.controller.report_saturation(out.saturated)
+        t4 = pc()
+        prof["estimator"] += t1 - t0
+        prof["commander"] += t2 - t1
+        prof["controller"] += t3 - t2
+        prof["allocator"] += t4 - t3
+        self.commander.note_output(out.pwm_us, out.rotor_speed_rad_s,
+                                   int(100 * max(out.rotor_speed_rad_s or (0.0,))
+                                       / self.af.rotor.max_speed_rad_s))
+        return out
+
+    # ---------------------------------------------------------------- main loop
+    def _wait_hook(self) -> bool:
+        self._service_gcs()
+        return self._stop
+
+    def _service_gcs(self) -> None:
+        cm = self.commander
+        while cm.messages:
+            sev, text = cm.messages.popleft()
+            self._log_event(f"{cm.time_s:10.3f} {text}")
+            if self.gcs:
+                self.gcs.statustext(sev, text)
+        if self.gcs:
+            self.gcs.service(cm.status())
+
+    def _log_event(self, line: str) -> None:
+        if self._events:
+            self._events.write(line + "\n")
+
+    def request_stop(self, *_a) -> None:
+        self._stop = True
+
+    def run(self) -> int:
+        link = PhysicsLink(self.opts.physics_host, self.opts.physics_port, self.frame_rate,
+                           pwm16=bool(self.params["SIM_PWM16"]))
+        pc = time.perf_counter
+        prof = self.prof
+        speed = self.opts.speedup
+        wall0 = None
+        sim0 = 0.0
+        gcs_every = max(1, self.frame_rate // 100)   # ~100 Hz of sim time
+        try:
+            while not self._stop:
+                ta = pc()
+                try:
+                    state = link.exchange(self.out.pwm_us, on_wait=self._wait_hook,
+                                          give_up_s=self.opts.physics_timeout_s)
+                except PhysicsLinkTimeout as exc:
+                    if self._stop:
+                        break
+                    print(f"autopilot: {exc}", file=sys.stderr)
+                    return 3
+                tb = pc()
+                try:
+                    frame = parse_state(state, link.frame_count)
+                except StateLineError as exc:
+                    print(f"autopilot: bad state line: {exc}", file=sys.stderr)
+                    continue
+                tc = pc()
+                prof["physics"] += tb - ta
+                prof["parse"] += tc - tb
+                if self.frames == 0:
+                    self._log_event(f"{frame.time_s:10.3f} first physics frame")
+                self.out = self.step(frame)
+                self.frames += 1
+                td = pc()
+                if self.frames % gcs_every == 0:
+                    self._service_gcs()
+                te = pc()
+                prof["gcs"] += te - td
+                if self.opts.exit_after_s is not None and frame.time_s >= self.opts.exit_after_s:
+                    break
+                if speed > 0:
+                    if wall0 is None:
+                        wall0, sim0 = te, frame.time_s
+                    target = wall0 + (frame.time_s - sim0) / speed
+                    lag = target - pc()
+                    if lag > 0.002:
+                        time.sleep(lag - 0.001)
+                    while pc() < target:
+                        pass
+                    if lag < -0.5:                  # fell far behind: re-anchor, don't sprint
+                        wall0, sim0 = pc(), frame.time_s
+                    prof["pacing"] += pc() - te
+        finally:
+            link.close()
+            self.params.save()
+            if self.gcs:
+                self.gcs.close()
+            if self.opts.profile_out:
+                self.write_profile(self.opts.profile_out)
+            if self._events:
+                self._events.close()
+        return 0
+
+    def write_profile(self, path: Path) -> None:
+        sim_t = self.commander.time_s
+        data = {"frames": self.frames, "sim_time_s": sim_t, "frame_rate_hz": self.frame_rate,
+                "stage_s": self.prof,
+                "stage_us_per_frame": {k: (v / self.frames * 1e6 if self.frames else math.nan)
+                                       for k, v in self.prof.items()}}
+        Path(path).write_text(json.dumps(data, indent=1))
+
+
+def install_signal_handlers(ap: Autopilot) -> None:
+    signal.signal(signal.SIGINT, ap.request_stop)
+    signal.signal(signal.SIGTERM, ap.request_stop)

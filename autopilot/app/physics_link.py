@@ -1,0 +1,91 @@
+"""Client side of the lockstep physics link (ArduPilot JSON SITL contract, see sitl/jsonlink.py).
+
+One `exchange()` sends actuator frame N and returns the state line that answers frame N. A reply
+for another frame is refused. If nothing answers within `resend_s` of wall-clock time the *same*
+frame is sent again (the physics side answers a duplicate from its cache without stepping), so a
+wall-clock timeout never advances the simulated clock.
+
+Waiting: a blocking recv costs ~75 us of kernel wake-up per frame; polling the non-blocking
+socket for a short while first takes that to a few us when the physics answers quickly.
+"""
+from __future__ import annotations
+
+import select
+import socket
+import time
+
+from sitl.jsonlink import MAGIC_16, MAGIC_FLOAT16, PacketError, decode_state, pack_servo
+
+
+class PhysicsLinkTimeout(RuntimeError):
+    pass
+
+
+class PhysicsLink:
+    def __init__(self, host: str, port: int, frame_rate_hz: int, pwm16: bool = False,
+                 spin_s: float = 0.0005, resend_s: float = 0.5):
+        self.addr = (host, port)
+        self.frame_rate_hz = int(frame_rate_hz)
+        self.magic = MAGIC_16 if pwm16 else MAGIC_FLOAT16
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+        self.sock.bind(("127.0.0.1" if host in ("127.0.0.1", "localhost") else "0.0.0.0", 0))
+        self.sock.setblocking(False)
+        self.spin_s = spin_s
+        self.resend_s = resend_s
+        self.frame_count = 0
+        self.refused = 0
+        self.resends = 0
+
+    def exchange(self, pwm_us, on_wait=None, give_up_s: float | None = None) -> dict:
+        """Send the next frame and return its state reply (a dict).
+
+        `on_wait()` is called about every `resend_s` while nothing answers (the autopilot keeps
+        its ground-station links alive then); if it returns True the wait is abandoned. `give_up_s`: raise PhysicsLinkTimeout after this
+        much wall time without an answer (None: wait forever).
+        """
+        self.frame_count += 1
+        pkt = pack_servo(self.frame_rate_hz, self.frame_count, pwm_us, self.magic)
+        sock = self.sock
+        sock.sendto(pkt, self.addr)
+        t0 = time.perf_counter()
+        spin_end = t0 + self.spin_s
+        last_send = t0
+        recv = sock.recv
+        while True:
+            try:
+                data = recv(65536)
+            except BlockingIOError:
+                now = time.perf_counter()
+                if now < spin_end:
+                    continue
+                r, _, _ = select.select([sock], [], [], 0.05)
+                if not r:
+                    now = time.perf_counter()
+                    if now - last_send >= self.resend_s:
+                        sock.sendto(pkt, self.addr)     # same frame_count: no clock advance
+                        self.resends += 1
+                        last_send = now
+                        if on_wait is not None and on_wait():
+                            raise PhysicsLinkTimeout("stopped while waiting for physics")
+                    if give_up_s is not None and now - t0 > give_up_s:
+                        raise PhysicsLinkTimeout(
+                            f"no answer from physics at {self.addr[0]}:{self.addr[1]} "
+                            f"for {give_up_s:.0f} s")
+                continue
+            except ConnectionRefusedError:
+                select.select([], [], [], 0.05)
+                continue
+            try:
+                state = decode_state(data)
+            except (PacketError, ValueError):
+                self.refused += 1
+                continue
+            fc = state.get("frame_count")
+            if fc is not None and fc != self.frame_count:
+                self.refused += 1          # stale answer to an earlier frame
+                continue
+            return state
+
+    def close(self) -> None:
+        self.sock.close()

@@ -1,0 +1,117 @@
+"""Typed values passed between the stages of the autopilot pipeline.
+
+Frames and units are in the field names: world NED, body FRD, SI, radians. Quaternions are
+(w, x, y, z) and rotate FRD vectors into NED (`q_ned_frd`). Stage outputs are frozen; the
+hot loop builds one of each per step.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class GpsSample:
+    time_s: float           # sim time the fix was taken (before latency)
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_m: float
+    vel_ned_m_s: Vec3
+    fix_type: int           # GPS_FIX_TYPE (3 = 3D)
+    satellites: int
+    eph_m: float
+    epv_m: float
+
+
+@dataclass(frozen=True, slots=True)
+class SensorFrame:
+    """Everything simbridge sent for one lockstep frame (truth and simulated sensors)."""
+    time_s: float
+    frame_count: int
+    # truth (ArduPilot JSON mandatory keys)
+    gyro_true_frd_rad_s: Vec3
+    accel_true_frd_m_s2: Vec3
+    pos_ned_m: Vec3
+    vel_ned_m_s: Vec3
+    q_ned_frd: Quat
+    # simulated sensors (noise, bias, rates, latency)
+    gyro_frd_rad_s: Vec3
+    accel_frd_m_s2: Vec3
+    baro_alt_m: float | None = None        # new barometer sample this frame (altitude AMSL)
+    baro_pressure_pa: float | None = None
+    baro_temperature_c: float | None = None
+    mag_frd_gauss: Vec3 | None = None      # new magnetometer sample this frame
+    gps: GpsSample | None = None           # new GPS fix delivered this frame
+    battery_voltage_v: float = 0.0
+    battery_current_a: float = 0.0
+    rotor_speed_rad_s: tuple[float, ...] = ()
+    on_ground: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class Estimate:
+    time_s: float
+    pos_ned_m: Vec3
+    vel_ned_m_s: Vec3
+    q_ned_frd: Quat
+    omega_frd_rad_s: Vec3
+    accel_ned_m_s2: Vec3 = (0.0, 0.0, 0.0)   # kinematic acceleration estimate (gravity removed)
+    valid_attitude: bool = True
+    valid_position: bool = True
+
+
+class SetpointKind(IntEnum):
+    IDLE = 0          # disarmed or motors at idle: no control
+    ATTITUDE = 1      # attitude + collective thrust (STABILIZE)
+    ATTITUDE_ALT = 2  # attitude + climb-rate/altitude (ALT_HOLD)
+    POSITION = 3      # position (+ optional velocity/accel feed-forward) and yaw
+
+
+@dataclass(frozen=True, slots=True)
+class Setpoint:
+    """What the commander asks the controller for this step (NED, SI)."""
+    time_s: float
+    kind: SetpointKind
+    pos_ned_m: Vec3 = (0.0, 0.0, 0.0)
+    vel_ned_m_s: Vec3 = (0.0, 0.0, 0.0)      # feed-forward (or the command when pos is free)
+    accel_ned_m_s2: Vec3 = (0.0, 0.0, 0.0)   # feed-forward
+    yaw_rad: float = 0.0
+    yaw_rate_rad_s: float = 0.0
+    roll_rad: float = 0.0                    # ATTITUDE kinds
+    pitch_rad: float = 0.0
+    thrust_norm: float = 0.0                 # ATTITUDE: collective 0..1 (fraction of max)
+    climb_rate_m_s: float = 0.0              # ATTITUDE_ALT: positive up
+    use_position_xy: bool = True             # False: vel_ned xy is the command (pos ignored)
+    use_position_z: bool = True
+    q_ned_frd: Quat | None = None            # full-attitude target (omnidirectional airframes)
+
+
+@dataclass(frozen=True, slots=True)
+class Wrench:
+    """Controller output: the body-frame force and torque it wants (SI, FRD)."""
+    time_s: float
+    force_frd_n: Vec3
+    torque_frd_nm: Vec3
+
+
+@dataclass(frozen=True, slots=True)
+class ActuatorCommand:
+    """Allocation output: per-channel commands plus the saturation report for anti-windup."""
+    time_s: float
+    rotor_speed_rad_s: tuple[float, ...]
+    pwm_us: tuple[float, ...]
+    saturated: bool = False
+    # per wrench axis (Fx, Fy, Fz, Tx, Ty, Tz): achieved / demanded (1.0 = fully met)
+    wrench_achieved: tuple[float, ...] = field(default=(1.0,) * 6)
+
+
+class LandedState(IntEnum):
+    """MAV_LANDED_STATE values."""
+    UNDEFINED = 0
+    ON_GROUND = 1
+    IN_AIR = 2
+    TAKEOFF = 3
+    LANDING = 4

@@ -1,0 +1,137 @@
+"""The seam between the MAVLink layer and the flight stack.
+
+The MAVLink layer (autopilot/mavlink/) turns messages into calls on `VehicleApi` and turns
+`VehicleStatus` into telemetry; it never touches controllers or estimators. The commander
+(autopilot/commander/) implements `VehicleApi`. All arguments are SI / NED; conversions from
+MAVLink scalings (degE7, mm, cdeg) and from global to local happen in the MAVLink layer.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import IntEnum
+from typing import Protocol
+
+from autopilot.types import Estimate, GpsSample, LandedState, Vec3
+from sitl.geo import GeoOrigin
+
+
+class MavResult(IntEnum):
+    """MAV_RESULT values (common.xml)."""
+    ACCEPTED = 0
+    TEMPORARILY_REJECTED = 1
+    DENIED = 2
+    UNSUPPORTED = 3
+    FAILED = 4
+    IN_PROGRESS = 5
+    CANCELLED = 6
+
+
+class CopterMode(IntEnum):
+    """ArduCopter custom_mode numbers (ArduCopter/mode.h), the identity we present."""
+    STABILIZE = 0
+    ACRO = 1
+    ALT_HOLD = 2
+    AUTO = 3
+    GUIDED = 4
+    LOITER = 5
+    RTL = 6
+    CIRCLE = 7
+    LAND = 9
+    POSHOLD = 16
+    BRAKE = 17
+
+
+@dataclass(frozen=True, slots=True)
+class CommandResult:
+    result: MavResult
+    reason: str = ""          # sent as STATUSTEXT when not empty
+
+    @staticmethod
+    def ok() -> "CommandResult":
+        return CommandResult(MavResult.ACCEPTED)
+
+
+@dataclass(frozen=True, slots=True)
+class SensorHealth:
+    """present / enabled / healthy, per MAV_SYS_STATUS_SENSOR bit name."""
+    present: frozenset[str]
+    enabled: frozenset[str]
+    healthy: frozenset[str]
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleStatus:
+    """Everything telemetry needs, one consistent snapshot per step."""
+    time_s: float                       # sim time since boot
+    armed: bool
+    custom_mode: int                    # CopterMode value
+    guided_active: bool                 # position control active (HEARTBEAT GUIDED_ENABLED)
+    landed_state: LandedState
+    system_status: int                  # MAV_STATE
+    estimate: Estimate
+    origin: GeoOrigin                   # EKF origin: NED (0,0,0) <-> this geodetic point
+    home: GeoOrigin | None              # None until set
+    home_ned_m: Vec3
+    gps: GpsSample | None               # last GPS fix delivered
+    baro_alt_m: float | None
+    baro_pressure_pa: float | None
+    baro_temperature_c: float | None
+    battery_voltage_v: float
+    battery_current_a: float
+    battery_remaining_pct: int          # -1 unknown
+    battery_consumed_mah: float
+    throttle_pct: int
+    rotor_speed_rad_s: tuple[float, ...]
+    pwm_us: tuple[float, ...]
+    sensors: SensorHealth
+    prearm_ok: bool
+    prearm_failures: tuple[str, ...] = ()
+    target_pos_ned_m: Vec3 | None = None
+    airspeed_m_s: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+
+class VehicleApi(Protocol):
+    """What the MAVLink layer may ask of the vehicle. Every call validates its input itself
+    (finite, in range, allowed in this state) and never raises for bad values."""
+
+    def status(self) -> VehicleStatus: ...
+
+    def arm(self, force: bool = False) -> CommandResult: ...
+
+    def disarm(self, force: bool = False) -> CommandResult: ...
+
+    def set_mode(self, custom_mode: int) -> CommandResult: ...
+
+    def takeoff(self, alt_rel_m: float) -> CommandResult:
+        """NAV_TAKEOFF: climb to `alt_rel_m` above home (GUIDED, armed, on the ground)."""
+        ...
+
+    def land(self) -> CommandResult: ...
+
+    def return_to_launch(self) -> CommandResult: ...
+
+    def reposition(self, pos_ned_m: Vec3, yaw_rad: float | None,
+                   change_mode: bool) -> CommandResult:
+        """DO_REPOSITION / guided goto. NaN components of pos mean "keep current"."""
+        ...
+
+    def set_guided_target(self, pos_ned_m: Vec3 | None, vel_ned_m_s: Vec3 | None,
+                          accel_ned_m_s2: Vec3 | None, yaw_rad: float | None,
+                          yaw_rate_rad_s: float | None) -> CommandResult:
+        """SET_POSITION_TARGET_*: streamed target in GUIDED. None = field ignored."""
+        ...
+
+    def manual_control(self, x: float, y: float, z: float, r: float) -> None:
+        """MANUAL_CONTROL sticks normalised: x pitch fwd +, y roll right +, z throttle 0..1,
+        r yaw right +, each in [-1, 1] (z in [0, 1])."""
+        ...
+
+    def set_home(self, home: GeoOrigin | None) -> CommandResult:
+        """DO_SET_HOME: None = use the current position."""
+        ...
+
+    def change_speed(self, speed_m_s: float) -> CommandResult: ...
+
+    def condition_yaw(self, yaw_rad: float, rate_rad_s: float, relative: bool,
+                      direction: int) -> CommandResult: ...

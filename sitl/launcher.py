@@ -1,0 +1,165 @@
+"""`sitl`: start simbridge (physics) and autopilot (flight stack) as two processes, in lockstep.
+
+Command-line contract (stable; scripts and tests outside the repository rely on it):
+    sitl [--airframe NAME] [--speedup S] [--mavlink URL]... [--instance N]
+         [--home LAT,LON,ALT] [--state-dir DIR]
+SIGINT/SIGTERM stop both processes and exit 0; if either dies the other is stopped and sitl
+exits non-zero with a one-line reason.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from sitl.airframe import AirframeError, available_airframes, load_airframe
+from sitl.geo import DEFAULT_HOME, parse_home
+from sitl.ports import default_mavlink_urls, physics_port, sysid_for
+
+EPILOG = """\
+links (pymavlink URL syntax, repeatable --mavlink):
+  udpout:HOST:PORT  we send to a station that listens (QGroundControl 14550, MAVSDK 14540)
+  udpin:HOST:PORT   we listen and answer whoever speaks
+  tcpin:HOST:PORT   TCP server, as ArduPilot's 5760
+default: udpout:127.0.0.1:14550 and udpout:127.0.0.1:14540+N (instance N)
+
+examples:
+  sitl                                   os4 in real time, QGroundControl autoconnects
+  sitl --speedup 0 --mavlink udpin:127.0.0.1:14551   as fast as possible, a script connects
+  sitl --instance 1                      a second vehicle: sysid 2, physics port 9012, MAVSDK 14541
+"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="sitl", description=__doc__.split("\n")[0],
+                                 epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--airframe", default="os4",
+                    help=f"airframe file in params/airframes/ (default os4; have: {', '.join(available_airframes())})")
+    ap.add_argument("--speedup", type=float, default=1.0,
+                    help="1 paces to the wall clock (default), 0 runs as fast as the CPU allows, "
+                         "S paces to S times real time")
+    ap.add_argument("--mavlink", action="append", default=None, metavar="URL",
+                    help="ground-station link (repeatable), see below")
+    ap.add_argument("--instance", type=int, default=0,
+                    help="instance N: system id 1+N, physics port 9002+10N, MAVSDK port 14540+N")
+    ap.add_argument("--home", default=None, metavar="LAT,LON,ALT",
+                    help=f"start location (default {DEFAULT_HOME.lat_deg},{DEFAULT_HOME.lon_deg},{DEFAULT_HOME.alt_amsl_m:g})")
+    ap.add_argument("--state-dir", default=None, metavar="DIR",
+                    help="where parameters, missions and logs persist (default ./sitl-state/<airframe>-<N>)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of every random process in the physics")
+    ap.add_argument("--wind", default=None, metavar="N,E,D", help="steady wind, m/s NED")
+    return ap
+
+
+def _how_to_connect(url: str) -> str:
+    kind, _, rest = url.partition(":")
+    host, _, port = rest.rpartition(":")
+    if kind == "udpout":
+        if port == "14550":
+            return f"{url}  <- QGroundControl autoconnects; MAVProxy: mavproxy.py --master udpin:{host}:{port}"
+        return (f"{url}  <- MAVSDK: add_any_connection('udpin://0.0.0.0:{port}'); "
+                f"pymavlink: mavlink_connection('udpin:{host}:{port}')")
+    if kind == "udpin":
+        return f"{url}  <- connect with udpout:{host}:{port} (MAVProxy --master udpout:{host}:{port})"
+    if kind == "tcpin":
+        return f"{url}  <- connect with tcp:{host}:{port} (QGroundControl TCP link, MAVProxy --master tcp:{host}:{port})"
+    return url
+
+
+def _validate_url(url: str) -> None:
+    kind, _, rest = url.partition(":")
+    host, _, port = rest.rpartition(":")
+    if kind not in ("udpout", "udpin", "tcpin") or not host or not port.isdigit() \
+            or not 0 < int(port) < 65536:
+        raise ValueError(f"bad --mavlink URL {url!r} (want udpout:|udpin:|tcpin:HOST:PORT)")
+
+
+def _stop(proc: subprocess.Popen, timeout: float = 3.0) -> None:
+    if proc.poll() is not None:
+        return
+    try:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait(timeout=2.0)
+    except ProcessLookupError:
+        pass
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        airframe = load_airframe(args.airframe)
+        home = parse_home(args.home) if args.home else DEFAULT_HOME
+        if args.speedup < 0 or args.speedup != args.speedup:
+            raise ValueError("--speedup must be >= 0")
+        if not 0 <= args.instance <= 200:
+            raise ValueError("--instance must be 0..200")
+        urls = args.mavlink if args.mavlink is not None else default_mavlink_urls(args.instance)
+        for u in urls:
+            _validate_url(u)
+    except (AirframeError, ValueError) as exc:
+        print(f"sitl: {exc}", file=sys.stderr)
+        return 2
+    state_dir = Path(args.state_dir or Path("sitl-state") / f"{airframe.name}-{args.instance}")
+    state_dir.mkdir(parents=True, exist_ok=True)
+    port = physics_port(args.instance)
+    home_s = f"{home.lat_deg},{home.lon_deg},{home.alt_amsl_m}"
+    py = sys.executable
+    sim_cmd = [py, "-m", "simbridge.cli", "--airframe", args.airframe, "--instance",
+               str(args.instance), "--port", str(port), "--home", home_s, "--seed", str(args.seed)]
+    if args.wind:
+        sim_cmd += ["--wind", args.wind]
+    ap_cmd = [py, "-m", "autopilot.cli", "--airframe", args.airframe, "--instance",
+              str(args.instance), "--speedup", repr(args.speedup), "--home", home_s,
+              "--physics", f"127.0.0.1:{port}", "--state-dir", str(state_dir),
+              "--physics-timeout", "30"]
+    for u in urls:
+        ap_cmd += ["--mavlink", u]
+
+    speed = "as fast as possible" if args.speedup == 0 else f"{args.speedup:g}x real time"
+    print(f"sitl: {airframe.name} ({airframe.description}) | {speed} | sysid {sysid_for(args.instance)} "
+          f"| physics udp 127.0.0.1:{port} | state {state_dir}")
+    for u in urls:
+        print(f"  {_how_to_connect(u)}")
+    print("  Ctrl-C stops both processes.", flush=True)
+
+    stopping = False
+
+    def on_signal(signum, _frame):
+        nonlocal stopping
+        stopping = True
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    env = dict(os.environ)
+    # children ignore the terminal's Ctrl-C; the launcher stops them in order
+    sim = subprocess.Popen(sim_cmd, env=env, start_new_session=True)
+    time.sleep(0.05)
+    ap = subprocess.Popen(ap_cmd, env=env, start_new_session=True)
+    reason = ""
+    code = 0
+    try:
+        while not stopping:
+            if sim.poll() is not None:
+                reason, code = f"simbridge exited with code {sim.returncode}", 1
+                break
+            if ap.poll() is not None:
+                reason, code = f"autopilot exited with code {ap.returncode}", 1
+                break
+            time.sleep(0.05)
+    finally:
+        _stop(ap)
+        _stop(sim)
+    if reason:
+        print(f"sitl: {reason}; stopped", file=sys.stderr)
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
