@@ -537,7 +537,8 @@ class Commander:
         self._yaw_sp = wrap_pi(self._yaw_sp + self._guided_yaw_rate * dt)
         pos, vel = self.shaper.step(dt, self._limits())
         return Setpoint(t, SetpointKind.POSITION, pos_ned_m=pos, vel_ned_m_s=vel,
-                        yaw_rad=self._yaw_sp, yaw_rate_rad_s=self._guided_yaw_rate)
+                        accel_ned_m_s2=self.shaper.acc, yaw_rad=self._yaw_sp,
+                        yaw_rate_rad_s=self._guided_yaw_rate)
 
     def _land_setpoint(self, dt: float) -> Setpoint:
         p = self._pos()
@@ -558,6 +559,7 @@ class Commander:
             lim = ShaperLimits(self.p["RTL_SPEED"] / 100.0, lim.speed_up, lim.speed_dn,
                                lim.accel_xy, lim.accel_z)
         pos, vel = self.shaper.step(dt, lim)
+        acc = self.shaper.acc
         if self.shaper.reached(0.3):
             if self._rtl_phase == "climb":
                 self._rtl_phase, self._rtl_phase_t = "return", self.time_s
@@ -569,7 +571,7 @@ class Commander:
                 self._rtl_phase = "land"
                 self.land_detector.reset()
         return Setpoint(self.time_s, SetpointKind.POSITION, pos_ned_m=pos, vel_ned_m_s=vel,
-                        yaw_rad=self._yaw_sp)
+                        accel_ned_m_s2=acc, yaw_rad=self._yaw_sp)
 
     def note_output(self, pwm, rotor, throttle_pct) -> None:
         self.last_pwm, self.last_rotor, self.throttle_pct = pwm, rotor, throttle_pct

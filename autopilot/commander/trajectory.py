@@ -23,11 +23,13 @@ class TargetShaper:
     def __init__(self):
         self.pos = [0.0, 0.0, 0.0]
         self.vel = [0.0, 0.0, 0.0]
+        self.acc = (0.0, 0.0, 0.0)     # acceleration of the last step (feed-forward)
         self.goal = [0.0, 0.0, 0.0]
 
     def reset(self, pos, vel=(0.0, 0.0, 0.0)) -> None:
         self.pos = [float(v) for v in pos]
         self.vel = [float(v) for v in vel]
+        self.acc = (0.0, 0.0, 0.0)
         self.goal = list(self.pos)
 
     def set_goal(self, goal) -> None:
@@ -77,4 +79,5 @@ class TargetShaper:
             self.vel[2] = 0.0
         else:
             self.pos[2] += stepz
+        self.acc = (ex / dt, ey / dt, ez / dt)
         return tuple(self.pos), tuple(self.vel)

@@ -5,7 +5,7 @@ PSC_VELXY_P: {type: float, default: 2.0, min: 0.0, max: 20.0, unit: "1/s", descr
 PSC_VELXY_I: {type: float, default: 0.5, min: 0.0, max: 10.0, unit: "1/s^2", description: "Horizontal velocity error integrator gain"}
 PSC_VELXY_IMAX: {type: float, default: 200.0, min: 0.0, max: 1000.0, unit: "cm/s/s", description: "Horizontal velocity integrator limit"}
 PSC_POSZ_P: {type: float, default: 1.0, min: 0.0, max: 10.0, unit: "1/s", description: "Vertical position error to climb-rate gain"}
-PSC_VELZ_I: {type: float, default: 1.0, min: 0.0, max: 10.0, unit: "1/s^2", description: "Vertical velocity integrator gain (trims hover-thrust model errors)"}
+PSC_VELZ_I: {type: float, default: 0.5, min: 0.0, max: 10.0, unit: "1/s^2", description: "Vertical velocity integrator gain (trims hover-thrust model errors)"}
 PSC_ACCZ_IMAX: {type: float, default: 300.0, min: 0.0, max: 1000.0, unit: "cm/s/s", description: "Vertical integrator limit"}
 ANGLE_MAX: {type: int16, default: 3000, min: 1000, max: 8000, unit: "cdeg", description: "Maximum lean angle in all modes"}
 WPNAV_SPEED: {type: float, default: 500.0, min: 20.0, max: 2000.0, unit: "cm/s", description: "Horizontal speed in GUIDED/AUTO/RTL"}
