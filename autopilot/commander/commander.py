@@ -143,8 +143,7 @@ class Commander:
         self._yaw_sp = self._yaw()
         self._hold_z = self._pos()[2]
         self._takeoff_alt_ned = None
-        if self.home is None or True:            # ArduPilot sets home on arming
-            self._set_home_here()
+        self._set_home_here()                    # ... and again on arming
         self.say(6, "Arming motors")
         return CommandResult.ok()
 
@@ -405,6 +404,8 @@ class Commander:
         self._consumed_mah += frame.battery_current_a * dt / 3.6
         weight = self.af.mass_kg * G
         self._thrust_frac = thrust_n / weight if weight > 0 else 0.0
+        if self.home is None and est_health.get("position") and est.valid_position:
+            self._set_home_here()          # ArduPilot: home at the first position fix ...
         if not self.armed:
             self.landed_state = LandedState.ON_GROUND
             return Setpoint(frame.time_s, SetpointKind.IDLE)
