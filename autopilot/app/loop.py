@@ -102,6 +102,8 @@ class Autopilot:
         if name.startswith(("OS4_", "PSC_", "ANGLE_MAX", "WPNAV_", "LOIT_")):
             cfg = CONTROLLERS[self.af.controller][1](self.params)
             self.controller.configure(cfg)
+        elif name.startswith("EST_") and hasattr(self.estimator, "load_params"):
+            self.estimator.load_params(self.params)
         elif name.startswith("MOT_SPIN"):
             self._apply_mixer_limits()
         elif name == "AHRS_EKF_TYPE" and not self.commander.armed:

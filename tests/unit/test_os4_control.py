@@ -114,3 +114,22 @@ def test_seed_mode_30hz_with_delays_still_hovers():
     # the controller only changes its output at 30 Hz
     ctl = L.ap.controller
     assert ctl.cfg.seed_mode and ctl.cfg.seed_hz == 30.0
+
+
+def test_flight_on_the_complementary_estimator():
+    """Sensor-based estimate (noisy IMU, baro, mag, 5 Hz GPS with latency) flies the same way."""
+    L = OfflineLoop(load_airframe("os4"), params={"AHRS_EKF_TYPE": 0})
+    assert L.ap.estimator.name == "complementary"
+    L.run_for(2.0)
+    c = L.commander
+    assert c.set_mode(CopterMode.GUIDED).result == 0
+    assert c.arm().result == 0, c.prearm_failures()
+    c.takeoff(10.0)
+    L.run_for(15.0)
+    target = (c.home_ned[0], c.home_ned[1], c.home_ned[2] - 10.0)
+    errs = []
+    L.run_for(10.0, lambda f, _: errs.append(math.dist(f.pos_ned_m, target)))
+    assert max(errs) < 1.5                      # GPS noise 0.3 m, baro 0.05 m
+    c.set_guided_target((30.0, 0.0, target[2]), None, None, None, None)
+    f = L.run_for(20.0)
+    assert math.dist(f.pos_ned_m, (30.0, 0.0, target[2])) < 1.5

@@ -1,0 +1,102 @@
+#!/usr/bin/env python3
+"""Real-time factor of a 60 s hover at --speedup 0 with the full stack, and where a step's time goes.
+
+Starts `simbridge` and `autopilot` as two processes (exactly what `sitl` does, but with the
+autopilot's per-stage profile switched on), flies GUIDED take-off to 10 m over MAVLink with
+pymavlink, then measures simulated seconds per wall second over a 60 s hover. Prints:
+  - the real-time factor (target >= 20x on the 2-core reference machine),
+  - the autopilot's microseconds per frame per stage (physics = waiting for simbridge's answer,
+    which includes simbridge's own step, its JSON encoding and both UDP hops).
+
+    python benchmarks/realtime_factor.py [--hover 60] [--airframe os4]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink import mavutil  # noqa: E402
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--hover", type=float, default=60.0, help="simulated hover seconds")
+    ap.add_argument("--airframe", default="os4")
+    ap.add_argument("--instance", type=int, default=37)
+    args = ap.parse_args()
+    gcs_port = free_udp_port()
+    phys_port = 9002 + 10 * args.instance
+    tmp = Path(tempfile.mkdtemp(prefix="rtf-"))
+    prof = tmp / "profile.json"
+    py = sys.executable
+    sim = subprocess.Popen([py, "-m", "simbridge.cli", "--airframe", args.airframe,
+                            "--port", str(phys_port)], stderr=subprocess.DEVNULL)
+    autop = subprocess.Popen([py, "-m", "autopilot.cli", "--airframe", args.airframe,
+                              "--speedup", "0", "--physics", f"127.0.0.1:{phys_port}",
+                              "--mavlink", f"udpout:127.0.0.1:{gcs_port}",
+                              "--state-dir", str(tmp / "state"), "--profile-out", str(prof)])
+    m = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=254)
+    try:
+        m.wait_heartbeat(timeout=30)
+
+        def wait(cond, timeout=60.0):
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < timeout:
+                msg = m.recv_match(blocking=True, timeout=0.2)
+                if msg is not None and cond(msg):
+                    return msg
+            raise RuntimeError("timeout")
+
+        wait(lambda x: x.get_type() == "SYS_STATUS" and
+             x.onboard_control_sensors_health & mavutil.mavlink.MAV_SYS_STATUS_PREARM_CHECK)
+        m.set_mode("GUIDED")
+        wait(lambda x: x.get_type() == "HEARTBEAT" and x.custom_mode == 4)
+        m.mav.command_long_send(m.target_system, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)
+        wait(lambda x: x.get_type() == "COMMAND_ACK" and x.command == 400)
+        m.mav.command_long_send(m.target_system, 1, 22, 0, 0, 0, 0, 0, 0, 0, 10.0)
+        wait(lambda x: x.get_type() == "COMMAND_ACK" and x.command == 22)
+        msg = wait(lambda x: x.get_type() == "GLOBAL_POSITION_INT" and x.relative_alt > 9900)
+        t_sim0, t_wall0 = msg.time_boot_ms / 1000.0, time.perf_counter()
+        msg = wait(lambda x: x.get_type() == "GLOBAL_POSITION_INT"
+                   and x.time_boot_ms / 1000.0 - t_sim0 >= args.hover, timeout=args.hover * 10)
+        t_sim1, t_wall1 = msg.time_boot_ms / 1000.0, time.perf_counter()
+        alt = msg.relative_alt / 1000.0
+    finally:
+        autop.terminate()
+        try:
+            autop.wait(10)
+        except subprocess.TimeoutExpired:
+            autop.kill()
+        sim.terminate()
+        sim.wait(5)
+    rtf = (t_sim1 - t_sim0) / (t_wall1 - t_wall0)
+    print(f"hover {t_sim1 - t_sim0:.1f} s simulated in {t_wall1 - t_wall0:.2f} s wall "
+          f"(altitude at end {alt:.2f} m)")
+    print(f"real-time factor: {rtf:.1f}x  (target >= 20x)")
+    if prof.exists():
+        p = json.loads(prof.read_text())
+        per = p["stage_us_per_frame"]
+        total = sum(per.values())
+        print(f"per-stage cost over the whole run ({p['frames']} frames at {p['frame_rate_hz']} Hz, "
+              f"{total:.1f} us/frame = {1e6 / total / p['frame_rate_hz']:.1f}x real time):")
+        for k, v in sorted(per.items(), key=lambda kv: -kv[1]):
+            print(f"  {k:11s} {v:8.1f} us  {100 * v / total:5.1f} %")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
