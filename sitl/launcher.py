@@ -112,11 +112,11 @@ def main(argv=None) -> int:
     home_s = f"{home.lat_deg},{home.lon_deg},{home.alt_amsl_m}"
     py = sys.executable
     sim_cmd = [py, "-m", "simbridge.cli", "--airframe", args.airframe, "--instance",
-               str(args.instance), "--port", str(port), "--home", home_s, "--seed", str(args.seed)]
+               str(args.instance), "--port", str(port), f"--home={home_s}", "--seed", str(args.seed)]
     if args.wind:
         sim_cmd += ["--wind", args.wind]
     ap_cmd = [py, "-m", "autopilot.cli", "--airframe", args.airframe, "--instance",
-              str(args.instance), "--speedup", repr(args.speedup), "--home", home_s,
+              str(args.instance), "--speedup", repr(args.speedup), f"--home={home_s}",
               "--physics", f"127.0.0.1:{port}", "--state-dir", str(state_dir),
               "--physics-timeout", "30"]
     for u in urls:

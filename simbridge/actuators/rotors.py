@@ -1,0 +1,96 @@
+"""Rotors and their motors (OS4 seed 003, eq. 4-10), as a body-frame wrench per physics substep.
+
+Per rotor i with unit axis a_i, position r_i, spin s_i (+1: angular velocity along a_i), speed W_i:
+    thrust        f_i   = b W_i^2 a_i                          (eq. 6, U1)
+    lever torque  r_i x f_i                                    (eq. 4/6, U2 U3)
+    drag torque  -s_i d W_i^2 a_i                              (eq. 4/6, U4)
+    inertial     -s_i J_r dW_i/dt a_i                          (eq. 5, J_r W-dot reaction)
+    gyroscopic   -omega x (s_i J_r W_i a_i)                    (eq. 5, J_r Omega terms)
+Motor: a speed-controlled ESC, first-order lag dW/dt = (W_cmd - W)/tau (eq. 9 linearised, eq. 10)
+with W_cmd = throttle * max_speed saturated to [min_speed, max_speed]; throttle 0 stops the motor.
+
+The command is constant over a frame, so the lag is integrated exactly:
+W(t_k) = W_cmd + (W_0 - W_cmd) e^(-t_k/tau). Forces use the substep's mean speed
+W_mid = (W_k + W_k+1)/2 and the inertial torque its mean rate (W_k+1 - W_k)/dt. All
+state-independent terms of a frame's substeps come out of one small matrix product; only the
+gyroscopic cross product (needs omega) is left to the substep loop.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from sitl.airframe import Airframe
+from sitl.jsonlink import pwm_to_throttle
+
+
+def esc_speed_command(throttle: float, min_speed: float, max_speed: float) -> float:
+    """Speed set-point of a speed-controlled ESC [rad/s]; throttle <= 0 means stopped."""
+    if throttle <= 0.0:
+        return 0.0
+    return min(max_speed, max(min_speed, throttle * max_speed))
+
+
+class RotorSet:
+    """Motor states W [rad/s] of all rotors and the wrench map of OS4 eq. 4-6 (geometric form)."""
+
+    def __init__(self, af: Airframe):
+        rm = af.rotor
+        self.n = af.n_rotors
+        self.channels = [r.channel for r in af.rotors]
+        self.tau = rm.motor_time_constant_s
+        self.min_speed, self.max_speed = rm.min_speed_rad_s, rm.max_speed_rad_s
+        self.drag_coeff = rm.drag_coeff_d
+        axes = np.array([r.axis_frd for r in af.rotors], float).reshape(-1, 3)
+        spin = np.array([r.spin for r in af.rotors], float)
+        jr = rm.rotor_inertia_kg_m2
+        m = self.n
+        # basis j of a frame (W0^2, W0 Wc, Wc^2, W0 - Wc, W0, Wc) of rotor i -> [F(3) T(3) H(3)]
+        basis = np.zeros((6, m, 9))
+        basis[0:3, :, :6] = af.effectiveness_matrix().T            # b a ; b r x a - s d a
+        basis[3, :, 3:6] = -(spin * jr)[:, None] * axes             # -s J_r (dW/dt) a
+        basis[4:6, :, 6:9] = (spin * jr)[:, None] * axes            # s J_r W a
+        self._basis = basis.reshape(6 * m, 9)
+        self.speed = [0.0] * m
+        self._cache: dict[tuple[int, float], tuple[np.ndarray, float]] = {}
+
+    def reset(self, speeds=None) -> None:
+        self.speed = [0.0] * self.n if speeds is None else [float(w) for w in speeds]
+
+    def commands(self, pwm_us) -> list[float]:
+        """W_cmd per rotor from the PWM of its channel (missing channel = 0 us = stopped)."""
+        npwm, lo, hi = len(pwm_us), self.min_speed, self.max_speed
+        return [esc_speed_command(pwm_to_throttle(pwm_us[c]), lo, hi) if c < npwm else 0.0
+                for c in self.channels]
+
+    def _coefficients(self, n: int, dt: float) -> tuple[np.ndarray, float]:
+        """Per substep k: W_mid = a_k W0 + (1 - a_k) Wc and dW/dt = g_k (W0 - Wc), exactly."""
+        key = (n, dt)
+        if key not in self._cache:
+            e = np.exp(-np.arange(n + 1) * dt / self.tau)
+            a = 0.5 * (e[:-1] + e[1:])
+            b = 1.0 - a
+            g = (e[1:] - e[:-1]) / dt
+            coef = np.stack([a * a, 2.0 * a * b, b * b, g, a, b], axis=1)   # (n, 6)
+            self._cache[key] = (coef, float(e[-1]))
+        return self._cache[key]
+
+    def plan(self, w_cmd: list[float], n: int, dt: float) -> list[list[float]]:
+        """Advance the motors over n substeps of dt; per substep [F_frd, T_frd, H_frd] (9 floats).
+
+        F, T: thrust, lever, drag and inertial counter-torque at the substep's mean speed;
+        H = sum s_i J_r W_i a_i, the rotors' angular momentum (gyroscopic term needs omega).
+        W_mid^2 = a^2 W0^2 + 2ab W0 Wc + b^2 Wc^2: every term is coef[k, j] * basis j of rotor i.
+        """
+        coef, e_n = self._coefficients(n, dt)
+        w0, wc = self.speed, w_cmd
+        s = np.array([[x * x for x in w0], [x * y for x, y in zip(w0, wc)], [y * y for y in wc],
+                      [x - y for x, y in zip(w0, wc)], w0, wc])      # (6, m)
+        self.speed = [y + (x - y) * e_n for x, y in zip(w0, wc)]
+        return ((coef[:, :, None] * s).reshape(n, -1) @ self._basis).tolist()
+
+    def shaft_power_w(self) -> float:
+        """Aerodynamic shaft power sum d W^3 [W] (drag torque d W^2 times speed W)."""
+        return self.drag_coeff * sum(w * w * w for w in self.speed)
+
+    def speeds(self) -> list[float]:
+        return list(self.speed)

@@ -1,0 +1,1 @@
+"""Aerodynamic loads on the airframe body (rotor loads live in simbridge.actuators)."""

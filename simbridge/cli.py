@@ -1,0 +1,102 @@
+"""`simbridge` command line: build the airframe's physics and serve the lockstep UDP link."""
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+
+from sitl.airframe import AirframeError, load_airframe
+from sitl.geo import DEFAULT_HOME, parse_home
+from sitl.jsonlink import physics_port
+from simbridge.environment.wind import WindConfig
+from simbridge.link.server import PhysicsServer, log
+from simbridge.simulator import Simulator
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):            # one line, non-zero exit
+        self.exit(2, f"simbridge: error: {message}\n")
+
+
+def _vec3(text: str) -> tuple[float, float, float]:
+    try:
+        v = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected N,E,D numbers, got {text!r}") from None
+    if len(v) != 3:
+        raise argparse.ArgumentTypeError(f"expected 3 comma-separated numbers, got {text!r}")
+    return v  # type: ignore[return-value]
+
+
+def _home(text: str):
+    try:
+        return parse_home(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _nonneg(text: str) -> float:
+    v = float(text)
+    if not v >= 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return v
+
+
+def _positive(text: str) -> float:
+    v = float(text)
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return v
+
+
+def parse_args(argv=None) -> argparse.Namespace:
+    p = _Parser(prog="simbridge", description="Physics process of the SITL (ArduPilot JSON link).")
+    p.add_argument("--airframe", default="os4", help="params/airframes/<NAME>.yaml or a path")
+    p.add_argument("--instance", type=int, default=0, help="port = 9002 + 10 * N")
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--port", type=int, default=None, help="overrides the instance's port")
+    p.add_argument("--home", type=_home, default=DEFAULT_HOME, help="LAT,LON,ALT (deg, deg, m)")
+    p.add_argument("--seed", type=int, default=0, help="seed of all sensor noise and turbulence")
+    p.add_argument("--physics-rate", type=_positive, default=1000.0, help="min physics rate [Hz]")
+    p.add_argument("--wind", type=_vec3, default=(0.0, 0.0, 0.0), help="steady wind N,E,D [m/s]")
+    p.add_argument("--turbulence", type=_nonneg, default=0.0, help="gust std per axis [m/s]")
+    p.add_argument("--turbulence-time", type=_positive, default=2.0,
+                   help="gust correlation time [s]")
+    a = p.parse_args(argv)
+    if a.instance < 0:
+        p.error("--instance must be >= 0")
+    if a.port is not None and not 0 <= a.port <= 65535:
+        p.error("--port must be 0..65535")
+    return a
+
+
+def main(argv=None) -> int:
+    a = parse_args(argv)
+    try:
+        af = load_airframe(a.airframe)
+    except (AirframeError, OSError, ValueError) as exc:
+        print(f"simbridge: error: {exc}", file=sys.stderr)
+        return 2
+    port = physics_port(a.instance) if a.port is None else a.port
+    sim = Simulator(af, home=a.home, seed=a.seed, physics_rate_hz=a.physics_rate,
+                    wind=WindConfig(a.wind, a.turbulence, a.turbulence_time))
+    try:
+        server = PhysicsServer(sim, a.host, port)
+    except OSError as exc:
+        print(f"simbridge: error: cannot bind udp {a.host}:{port}: {exc}", file=sys.stderr)
+        return 1
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: server.stop())
+    host, port = server.address
+    log(f"{af.name} listening on udp {host}:{port}")
+    try:
+        server.serve_forever()
+    finally:
+        server.close()
+    st = server.stats
+    log(f"stopped at t={sim.time_s:.3f} s: " + ", ".join(f"{k} {v}" for k, v in st.items()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

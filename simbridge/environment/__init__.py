@@ -1,0 +1,1 @@
+"""The world around the vehicle: wind, standard atmosphere, magnetic field."""

@@ -1,0 +1,20 @@
+"""ISA troposphere (ICAO 1993), valid to 11 km: temperature and pressure from altitude AMSL."""
+from __future__ import annotations
+
+T0_K = 288.15          # sea-level temperature
+P0_PA = 101325.0       # sea-level pressure
+LAPSE_K_M = 0.0065     # temperature lapse rate
+EXP = 9.80665 * 0.0289644 / (8.31446 * LAPSE_K_M)   # g M / (R L) = 5.2559
+
+
+def temperature_k(alt_m: float) -> float:
+    return T0_K - LAPSE_K_M * alt_m
+
+
+def pressure_pa(alt_m: float) -> float:
+    return P0_PA * (temperature_k(alt_m) / T0_K) ** EXP
+
+
+def altitude_m(p_pa: float) -> float:
+    """Inverse of pressure_pa (pressure altitude)."""
+    return (T0_K / LAPSE_K_M) * (1.0 - (p_pa / P0_PA) ** (1.0 / EXP))

@@ -1,0 +1,120 @@
+"""UDP lockstep server: one servo packet in, one JSON state line out (sitl.jsonlink contract).
+
+Frame rules: a frame_count above the last one is stepped (gaps allowed); a duplicate is answered
+with the cached reply without stepping; an older one is refused and counted, unless it is 0 or
+arrives after more than `restart_silence_s` of silence: that is an autopilot restart, accepted,
+and physics continues without a reset. Malformed packets are counted and ignored. The physics
+clock advances only when a frame is stepped, never on a timeout.
+
+Waiting: a blocking recv costs ~75 us of wake-up latency, so after each reply the socket is polled
+non-blocking for `spin_s` before falling back to a blocking select with a timeout (which is also
+how `stop()` is noticed).
+"""
+from __future__ import annotations
+
+import select
+import socket
+import sys
+import time
+
+from sitl.jsonlink import PacketError, encode_state, unpack_servo
+
+
+def log(msg: str) -> None:
+    print(f"simbridge: {msg}", file=sys.stderr, flush=True)
+
+
+class PhysicsServer:
+    def __init__(self, sim, host: str = "127.0.0.1", port: int = 9002, spin_s: float = 300e-6,
+                 restart_silence_s: float = 1.0, logger=log):
+        self.sim, self.spin_s, self.restart_silence_s, self.log = sim, spin_s, restart_silence_s, logger
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            self.sock.bind((host, port))
+        except OSError:
+            self.sock.close()
+            raise
+        self.sock.setblocking(False)
+        self.last_frame: int | None = None
+        self.last_rx = 0.0
+        self.cached: bytes | None = None
+        self.stats = {"stepped": 0, "duplicates": 0, "refused": 0, "malformed": 0, "restarts": 0}
+        self._stop = False
+        self._malformed_logged = -1e9
+
+    @property
+    def address(self) -> tuple[str, int]:
+        return self.sock.getsockname()
+
+    # -- frame rules (no I/O: testable directly) --------------------------------------------
+    def handle(self, data: bytes) -> bytes | None:
+        """The reply to one datagram, or None when it is dropped."""
+        try:
+            pkt = unpack_servo(data)
+        except PacketError as exc:
+            self._malformed(exc)
+            return None
+        now = time.monotonic()
+        fc, last = pkt.frame_count, self.last_frame
+        if last is None:
+            self.log(f"first frame {fc} at {pkt.frame_rate_hz} Hz ({len(pkt.pwm_us)} channels)")
+        elif fc == last:
+            self.stats["duplicates"] += 1
+            self.last_rx = now
+            return self.cached
+        elif fc < last:
+            if fc == 0 or now - self.last_rx > self.restart_silence_s:
+                self.stats["restarts"] += 1
+                self.log(f"autopilot restart: frame {fc} after {last}; physics continues "
+                         f"at t={self.sim.time_s:.3f} s")
+            else:
+                self.stats["refused"] += 1
+                return None
+        state = self.sim.step_frame(pkt.pwm_us, pkt.frame_rate_hz)
+        state["frame_count"] = fc
+        self.cached = encode_state(state)
+        self.last_frame, self.last_rx = fc, now
+        self.stats["stepped"] += 1
+        return self.cached
+
+    def _malformed(self, exc: Exception) -> None:
+        self.stats["malformed"] += 1
+        now = time.monotonic()
+        if now - self._malformed_logged > 5.0:
+            self._malformed_logged = now
+            self.log(f"ignoring malformed packet ({exc}); {self.stats['malformed']} so far")
+
+    # -- transport ---------------------------------------------------------------------------
+    def _recv(self):
+        try:
+            return self.sock.recvfrom(4096)
+        except (BlockingIOError, InterruptedError):
+            return None
+        except OSError:          # e.g. ICMP port unreachable from a vanished peer
+            return None
+
+    def serve_forever(self, poll_timeout_s: float = 0.2) -> None:
+        clock, spin, sock = time.perf_counter, self.spin_s, self.sock
+        while not self._stop:
+            got = self._recv()
+            if got is None:
+                deadline = clock() + spin
+                while got is None and clock() < deadline:
+                    got = self._recv()
+                if got is None:
+                    select.select([sock], [], [], poll_timeout_s)
+                    continue
+            data, addr = got
+            reply = self.handle(data)
+            if reply is not None:
+                try:
+                    sock.sendto(reply, addr)
+                except OSError as exc:
+                    self.log(f"send to {addr} failed: {exc}")
+
+    def stop(self) -> None:
+        """Ask serve_forever to return (within its poll timeout); safe from a signal handler."""
+        self._stop = True
+
+    def close(self) -> None:
+        self.sock.close()

@@ -1,0 +1,23 @@
+"""Barometer: ISA pressure at the (noisy) altitude AMSL, at baro_rate_hz."""
+from __future__ import annotations
+
+from simbridge.environment import atmosphere
+from simbridge.sensors.noise import RateSchedule
+
+
+class Baro:
+    def __init__(self, sensors: dict, normals):
+        self._n = normals
+        self.noise_m = sensors.get("baro_noise_m", 0.0)
+        self.schedule = RateSchedule(sensors.get("baro_rate_hz", 50.0))
+
+    def reset(self) -> None:
+        self.schedule.reset()
+
+    def sample(self, t: float, alt_amsl_m: float) -> dict | None:
+        if not self.schedule.due(t):
+            return None
+        alt = alt_amsl_m + self.noise_m * self._n()
+        return {"pressure_pa": atmosphere.pressure_pa(alt),
+                "temperature_c": atmosphere.temperature_k(alt_amsl_m) - 273.15,
+                "alt_m": alt}

@@ -1,0 +1,46 @@
+"""GPS: a fix sampled every 1/gps_rate_hz and delivered gps_latency_s later.
+
+A sample taken at t (noisy NED position and velocity, white noise per axis) is converted to
+lat/lon/alt with sitl.geo.ned_to_geodetic from the home origin and delivered in the first frame
+at or after t + latency, with time_s = t (time of validity). 3D fix, 12 satellites;
+eph/epv report the configured 1-sigma horizontal/vertical noise.
+"""
+from __future__ import annotations
+
+from collections import deque
+
+from sitl.geo import GeoOrigin, ned_to_geodetic
+from simbridge.sensors.noise import RateSchedule
+
+
+class Gps:
+    def __init__(self, sensors: dict, normals, home: GeoOrigin):
+        self._n = normals
+        self.home = home
+        self.latency = sensors.get("gps_latency_s", 0.0)
+        self.noise_h = sensors.get("gps_noise_h_m", 0.0)
+        self.noise_v = sensors.get("gps_noise_v_m", 0.0)
+        self.noise_vel = sensors.get("gps_vel_noise_m_s", 0.0)
+        self.schedule = RateSchedule(sensors.get("gps_rate_hz", 5.0))
+        self._queue: deque = deque()
+
+    def reset(self) -> None:
+        self.schedule.reset()
+        self._queue.clear()
+
+    def sample(self, t: float, pos_ned, vel_ned) -> dict | None:
+        """Take a sample if one is due; return the newest fix whose delivery time has come."""
+        if self.schedule.due(t):
+            n, sh, sv, svel = self._n, self.noise_h, self.noise_v, self.noise_vel
+            lat, lon, alt = ned_to_geodetic(self.home, pos_ned[0] + sh * n(),
+                                            pos_ned[1] + sh * n(), pos_ned[2] + sv * n())
+            fix = {"time_s": t, "lat_deg": lat, "lon_deg": lon, "alt_amsl_m": alt,
+                   "vel_ned_m_s": [vel_ned[0] + svel * n(), vel_ned[1] + svel * n(),
+                                   vel_ned[2] + svel * n()],
+                   "fix_type": 3, "satellites": 12, "eph_m": sh, "epv_m": sv}
+            self._queue.append((t + self.latency, fix))
+        out = None
+        q = self._queue
+        while q and q[0][0] <= t + 1e-9:
+            out = q.popleft()[1]
+        return out

@@ -1,0 +1,180 @@
+"""One vehicle in one world, stepped a frame at a time (the physics side of the lockstep link).
+
+Rigid body (OS4 eq. 2) integrated by MuJoCo (RK4, world = NED, body = FRD, see model_builder);
+per substep the rotor wrench (actuators.rotors, OS4 eq. 4-10), the gyroscopic torque (eq. 5) and
+body drag (aero.drag) are applied as generalized forces: force in world axes, torque in body axes
+(MuJoCo's free-joint rotational dofs are body-frame), held over the substep. The gyroscopic term
+uses omega extrapolated to mid-substep with the last acceleration, which makes it second order
+(total angular momentum drifts ~3e-6 per second at 1 kHz instead of ~6e-4).
+Sensors are sampled once per frame.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+
+from sitl.airframe import Airframe
+from sitl.geo import DEFAULT_HOME, GeoOrigin
+from simbridge.actuators import RotorSet
+from simbridge.aero.drag import body_drag
+from simbridge.environment.magfield import CANBERRA_NED_GAUSS
+from simbridge.environment.wind import Wind, WindConfig
+from simbridge.frames import quat_to_rot
+from simbridge.model_builder import G, build_mjcf
+from simbridge.sensors.baro import Baro
+from simbridge.sensors.battery import Battery
+from simbridge.sensors.gps import Gps
+from simbridge.sensors.imu import Imu
+from simbridge.sensors.mag import Mag
+from simbridge.sensors.noise import NormalStream
+
+SETTLE_S = 1.0   # reset() lets the vehicle settle on its gear, then restarts the clock at 0
+
+
+@dataclass(frozen=True)
+class _Substeps:
+    n: int
+    dt: float
+    frame_dt: float
+
+
+class Simulator:
+    def __init__(self, airframe: Airframe, home: GeoOrigin = DEFAULT_HOME, seed: int = 0,
+                 physics_rate_hz: float = 1000.0, wind: WindConfig | None = None,
+                 mag_field_ned_gauss=CANBERRA_NED_GAUSS):
+        if not physics_rate_hz > 0:
+            raise ValueError("physics rate must be > 0")
+        self.af, self.home, self.physics_rate_hz = airframe, home, float(physics_rate_hz)
+        self.model = mujoco.MjModel.from_xml_string(build_mjcf(airframe, 1.0 / physics_rate_hz))
+        self.data = mujoco.MjData(self.model)
+        self._qpos, self._qvel = self.data.qpos, self.data.qvel
+        self._qacc, self._qfrc = self.data.qacc, self.data.qfrc_applied
+        self._opt = self.model.opt
+        self.rotors = RotorSet(airframe)
+        self.normals = NormalStream(seed)
+        n = self.normals
+        self.wind = Wind(wind or WindConfig(), n)
+        s = airframe.sensors
+        self.imu, self.baro = Imu(s, n), Baro(s, n)
+        self.mag, self.gps = Mag(s, n, mag_field_ned_gauss), Gps(s, n, home)
+        self.battery = Battery(airframe.battery)
+        self._drag = airframe.body.drag_coeff_n_s2_m2
+        self._rates: dict[float, _Substeps] = {}
+        self.reset()
+
+    # -- state -------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Back to the start: on the gear at the NED origin, motors stopped, same random stream."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        m.opt.timestep = 1.0 / self.physics_rate_hz
+        for _ in range(int(SETTLE_S * self.physics_rate_hz)):
+            mujoco.mj_step(m, d)
+        d.time = 0.0
+        mujoco.mj_forward(m, d)
+        self.normals.reset()
+        self.rotors.reset()
+        self.wind.reset()
+        self.imu.reset()
+        for sensor in (self.baro, self.mag, self.gps, self.battery):
+            sensor.reset()
+        self.wind_ned = self.wind.cfg.steady_ned_m_s
+
+    def set_state(self, pos_ned=None, vel_ned=None, quat=None, omega_frd=None,
+                  rotor_speeds=None) -> None:
+        """Place the vehicle (tests, scenarios); unspecified parts keep their value."""
+        d = self.data
+        if pos_ned is not None:
+            d.qpos[0:3] = pos_ned
+        if quat is not None:
+            d.qpos[3:7] = quat
+        if vel_ned is not None:
+            d.qvel[0:3] = vel_ned
+        if omega_frd is not None:
+            d.qvel[3:6] = omega_frd
+        if rotor_speeds is not None:
+            self.rotors.reset(rotor_speeds)
+        mujoco.mj_forward(self.model, d)
+
+    @property
+    def time_s(self) -> float:
+        return self.data.time
+
+    def _substeps(self, frame_rate_hz: float) -> _Substeps:
+        s = self._rates.get(frame_rate_hz)
+        if s is None:
+            if not frame_rate_hz > 0:
+                raise ValueError(f"frame rate must be > 0, got {frame_rate_hz}")
+            n = max(1, math.ceil(self.physics_rate_hz / frame_rate_hz - 1e-9))
+            s = self._rates[frame_rate_hz] = _Substeps(n, 1.0 / (frame_rate_hz * n),
+                                                        1.0 / frame_rate_hz)
+        return s
+
+    # -- the hot path ------------------------------------------------------------------------
+    def step_frame(self, pwm_us, frame_rate_hz: float) -> dict:
+        """Advance one frame with the given PWM [us] per channel; return the JSON state dict."""
+        ss = self._substeps(frame_rate_hz)
+        m, d = self.model, self.data
+        if self._opt.timestep != ss.dt:
+            self._opt.timestep = ss.dt
+        wn, we, wd = self.wind_ned = self.wind.update(ss.frame_dt)
+        cx, cy, cz = self._drag
+        qpos, qvel, qacc, qfrc = self._qpos, self._qvel, self._qacc, self._qfrc
+        hdt = 0.5 * ss.dt
+        step = mujoco.mj_step
+        for fx, fy, fz, tx, ty, tz, hx, hy, hz in self.rotors.plan(
+                self.rotors.commands(pwm_us), ss.n, ss.dt):
+            _, _, _, qw, qx, qy, qz = qpos.tolist()
+            vn, ve, vd, p, q, r = qvel.tolist()
+            _, _, _, pd, qd, rd = qacc.tolist()          # omega at mid-substep (gyro term)
+            p += hdt * pd
+            q += hdt * qd
+            r += hdt * rd
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = quat_to_rot(qw, qx, qy, qz)
+            an, ae, ad = vn - wn, ve - we, vd - wd
+            dx, dy, dz = body_drag(cx, cy, cz, r00 * an + r10 * ae + r20 * ad,
+                                   r01 * an + r11 * ae + r21 * ad, r02 * an + r12 * ae + r22 * ad)
+            fx += dx
+            fy += dy
+            fz += dz
+            qfrc[:] = (r00 * fx + r01 * fy + r02 * fz, r10 * fx + r11 * fy + r12 * fz,
+                       r20 * fx + r21 * fy + r22 * fz,
+                       tx - (q * hz - r * hy), ty - (r * hx - p * hz), tz - (p * hy - q * hx))
+            step(m, d)
+        return self._state(ss.frame_dt)
+
+    def _state(self, frame_dt: float) -> dict:
+        d = self.data
+        t = d.time
+        x, y, z, qw, qx, qy, qz = self._qpos.tolist()
+        vn, ve, vd, p, q, r = vel = self._qvel.tolist()
+        an, ae, ad = self._qacc.tolist()[:3]   # RK4-averaged acceleration of the last substep
+        rm = quat_to_rot(qw, qx, qy, qz)
+        ad -= G
+        accel = [rm[0] * an + rm[3] * ae + rm[6] * ad, rm[1] * an + rm[4] * ae + rm[7] * ad,
+                 rm[2] * an + rm[5] * ae + rm[8] * ad]
+        gyro = [p, q, r]
+        pos = [x, y, z]
+        vel_ned = vel[:3]
+        ig, ia = self.imu.measure(gyro, accel, frame_dt)
+        sensors = {"imu": {"gyro": ig, "accel": ia}}
+        baro = self.baro.sample(t, self.home.alt_amsl_m - z)
+        if baro is not None:
+            sensors["baro"] = baro
+        mag = self.mag.sample(t, rm)
+        if mag is not None:
+            sensors["mag"] = mag
+        gps = self.gps.sample(t, pos, vel_ned)
+        if gps is not None:
+            sensors["gps"] = gps
+        bat = self.battery
+        bat.update(self.rotors.shaft_power_w(), frame_dt)
+        return {"timestamp": t, "imu": {"gyro": gyro, "accel_body": accel},
+                "position": pos, "velocity": vel_ned, "quaternion": [qw, qx, qy, qz],
+                "frame_count": 0,
+                "battery": {"voltage": bat.voltage, "current": bat.current,
+                            "consumed_mah": bat.consumed_mah},
+                "rpm": self.rotors.speeds(), "on_ground": d.ncon > 0,
+                "wind": list(self.wind_ned), "sensors": sensors}
