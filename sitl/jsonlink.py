@@ -86,8 +86,10 @@ def unpack_servo(data: bytes) -> ServoPacket:
     if vals[1] <= 0:
         raise PacketError("frame_rate must be > 0")
     pwm = vals[3:]
-    if magic == MAGIC_FLOAT16 and not all(np.isfinite(pwm)):
-        raise PacketError("non-finite pwm")
+    if magic == MAGIC_FLOAT16:
+        for v in pwm:
+            if not -1e6 < v < 1e6:          # also false for NaN
+                raise PacketError("non-finite pwm")
     return ServoPacket(frame_rate_hz=vals[1], frame_count=vals[2], pwm_us=tuple(pwm), magic=magic)
 
 

@@ -85,6 +85,7 @@ class Autopilot:
         self.out: ActuatorCommand = self.allocator.idle(0.0, False)
         self.prof = {k: 0.0 for k in STAGES}
         self.frames = 0
+        self._gcs_dt = 0.0
         self._stop = False
         self._events = None
         if opts.state_dir:
@@ -143,6 +144,12 @@ class Autopilot:
         return out
 
     # ---------------------------------------------------------------- main loop
+    def _service_gcs_timed(self) -> None:
+        t0 = time.perf_counter()
+        self._service_gcs()
+        self._gcs_dt = time.perf_counter() - t0
+        self.prof["gcs"] += self._gcs_dt
+
     def _wait_hook(self) -> bool:
         self._service_gcs()
         return self._stop
@@ -172,13 +179,15 @@ class Autopilot:
         speed = self.opts.speedup
         wall0 = None
         sim0 = 0.0
-        gcs_every = max(1, self.frame_rate // 100)   # ~100 Hz of sim time
+        gcs_every = max(1, self.frame_rate // 60)    # ~60 Hz of sim time (and of wall time at 1x)
         try:
             while not self._stop:
                 ta = pc()
+                gcs_now = self.frames % gcs_every == 0
                 try:
                     state = link.exchange(self.out.pwm_us, on_wait=self._wait_hook,
-                                          give_up_s=self.opts.physics_timeout_s)
+                                          give_up_s=self.opts.physics_timeout_s,
+                                          overlap=self._service_gcs_timed if gcs_now else None)
                 except PhysicsLinkTimeout as exc:
                     if self._stop:
                         break
@@ -191,17 +200,14 @@ class Autopilot:
                     print(f"autopilot: bad state line: {exc}", file=sys.stderr)
                     continue
                 tc = pc()
-                prof["physics"] += tb - ta
+                prof["physics"] += tb - ta - self._gcs_dt
+                self._gcs_dt = 0.0
                 prof["parse"] += tc - tb
                 if self.frames == 0:
                     self._log_event(f"{frame.time_s:10.3f} first physics frame")
                 self.out = self.step(frame)
                 self.frames += 1
-                td = pc()
-                if self.frames % gcs_every == 0:
-                    self._service_gcs()
                 te = pc()
-                prof["gcs"] += te - td
                 if self.opts.exit_after_s is not None and frame.time_s >= self.opts.exit_after_s:
                     break
                 if speed > 0:
@@ -209,8 +215,8 @@ class Autopilot:
                         wall0, sim0 = te, frame.time_s
                     target = wall0 + (frame.time_s - sim0) / speed
                     lag = target - pc()
-                    if lag > 0.002:
-                        time.sleep(lag - 0.001)
+                    if lag > 0.0005:
+                        time.sleep(lag - 0.0003)     # sleep most of it, spin the last bit
                     while pc() < target:
                         pass
                     if lag < -0.5:                  # fell far behind: re-anchor, don't sprint

@@ -37,17 +37,22 @@ class PhysicsLink:
         self.refused = 0
         self.resends = 0
 
-    def exchange(self, pwm_us, on_wait=None, give_up_s: float | None = None) -> dict:
+    def exchange(self, pwm_us, on_wait=None, give_up_s: float | None = None,
+                 overlap=None) -> dict:
         """Send the next frame and return its state reply (a dict).
 
         `on_wait()` is called about every `resend_s` while nothing answers (the autopilot keeps
-        its ground-station links alive then); if it returns True the wait is abandoned. `give_up_s`: raise PhysicsLinkTimeout after this
+        its ground-station links alive then); if it returns True the wait is abandoned.
+        `overlap()` runs once right after the frame is sent, while the physics steps on the
+        other core (the autopilot services its MAVLink links there: free time on 2 cores). `give_up_s`: raise PhysicsLinkTimeout after this
         much wall time without an answer (None: wait forever).
         """
         self.frame_count += 1
         pkt = pack_servo(self.frame_rate_hz, self.frame_count, pwm_us, self.magic)
         sock = self.sock
         sock.sendto(pkt, self.addr)
+        if overlap is not None:
+            overlap()
         t0 = time.perf_counter()
         spin_end = t0 + self.spin_s
         last_send = t0

@@ -1,0 +1,78 @@
+"""The `sitl` launcher contract: banner, --help, signals, a dying child, bad arguments."""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from tests.sitl.conftest import REPO, Sitl
+
+pytestmark = pytest.mark.sitl
+
+
+def test_help_documents_every_flag():
+    out = subprocess.run([sys.executable, "-m", "sitl.launcher", "--help"], capture_output=True,
+                         text=True, cwd=REPO).stdout
+    for flag in ("--airframe", "--speedup", "--mavlink", "--instance", "--home", "--state-dir"):
+        assert flag in out
+    assert "udpout" in out and "tcpin" in out
+
+
+@pytest.mark.parametrize("args,msg", [(["--airframe", "nope"], "unknown airframe"),
+                                      (["--speedup", "-1"], "speedup"),
+                                      (["--mavlink", "serial:/dev/x"], "bad --mavlink"),
+                                      (["--home", "91,0,0"], "home")])
+def test_bad_arguments_exit_nonzero_with_one_line(args, msg):
+    r = subprocess.run([sys.executable, "-m", "sitl.launcher", *args], capture_output=True,
+                       text=True, cwd=REPO, timeout=30)
+    assert r.returncode != 0
+    assert msg in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_banner_and_sigterm_stops_both_within_seconds(tmp_path, sitl_factory):
+    s, g = sitl_factory(speedup=1)
+    out = s.output()
+    assert "os4" in out and "real time" in out and f"udpout:127.0.0.1:{s.gcs_port}" in out
+    children = subprocess.run(["pgrep", "-P", str(s.proc.pid)], capture_output=True,
+                              text=True).stdout.split()
+    assert len(children) == 2
+    t0 = time.monotonic()
+    assert s.stop(signal.SIGTERM) == 0
+    assert time.monotonic() - t0 < 5.0
+    for pid in children:
+        with pytest.raises(ProcessLookupError):
+            os.kill(int(pid), 0)
+
+
+def test_sigint_exits_zero(tmp_path, sitl_factory):
+    s, g = sitl_factory(speedup=1)
+    assert s.stop(signal.SIGINT) == 0
+
+
+def test_dead_physics_stops_autopilot_and_exits_nonzero(tmp_path, sitl_factory):
+    s, g = sitl_factory(speedup=1)
+    children = subprocess.run(["pgrep", "-f", f"simbridge.cli.*--instance {s.instance} "],
+                              capture_output=True, text=True).stdout.split()
+    assert children
+    os.kill(int(children[0]), signal.SIGKILL)
+    s.proc.wait(10)
+    assert s.proc.returncode != 0
+    assert "simbridge exited" in s.output()
+
+
+def test_parameters_persist_in_state_dir(tmp_path, sitl_factory):
+    s, g = sitl_factory(speedup=0)
+    for _ in range(5):                  # PARAM_SET is retried by clients until PARAM_VALUE
+        g.m.mav.param_set_send(g.m.target_system, 1, b"WPNAV_SPEED", 750.0, 9)
+        try:
+            g.wait(lambda: g.last["PARAM_VALUE"].param_id == "WPNAV_SPEED"
+                   and g.last["PARAM_VALUE"].param_value == 750.0, sim_s=1e9, wall_s=1.0,
+                   what="PARAM_VALUE")
+            break
+        except AssertionError:
+            continue
+    assert g.last["PARAM_VALUE"].param_value == 750.0
+    assert s.stop() == 0
+    assert "WPNAV_SPEED 750" in (s.state_dir / "params.parm").read_text()
