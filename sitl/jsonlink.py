@@ -19,9 +19,12 @@ Our extra keys (ArduPilot ignores unknown ones):
     wind               [NED m/s at the vehicle], on_ground (bool)
 
 Frame rules (both sides): frame_count increases by one per frame; a duplicate is answered with the
-cached reply without stepping; an older count is refused (count 0 = autopilot restart: accepted,
-physics continues); the physics clock advances only when a new frame is stepped, never on a
-timeout.
+cached reply without stepping; an older count is refused, except count 0 or a lower count after
+more than 1 s of silence (an autopilot restart: accepted, physics continues without a reset); the
+physics clock advances only when a new frame is stepped, never on a timeout.
+
+Motor channels: throttle u = (pwm - 1000)/1000 in [0, 1] commands the rotor speed u * max_speed
+(a speed-controlled ESC; u = 0 stops the motor). `rpm` carries rotor speeds in rad/s.
 """
 from __future__ import annotations
 
