@@ -41,6 +41,7 @@ class Vehicle:
         self.prearm_ok = False
         self.landed_state = None
         self.texts: list[str] = []
+        self.track: list[tuple[float, float, float, float]] = []   # (t_sim, n, e, d)
 
     def pump(self, timeout: float = 0.1):
         msg = self.m.recv_match(blocking=True, timeout=timeout)
@@ -57,6 +58,7 @@ class Vehicle:
             self.mode = msg.custom_mode
         elif t == "LOCAL_POSITION_NED":
             self.pos = (msg.x, msg.y, msg.z)
+            self.track.append((msg.time_boot_ms / 1000.0, msg.x, msg.y, msg.z))
             self.vel = (msg.vx, msg.vy, msg.vz)
         elif t == "SYS_STATUS":
             self.prearm_ok = bool(msg.onboard_control_sensors_health & PREARM_BIT)
@@ -95,6 +97,34 @@ class Vehicle:
         self.command(mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz)
 
 
+def save_plot(path, track, target) -> None:
+    """Altitude and north position against simulated time (matplotlib, if installed)."""
+    if not path or not track:
+        return
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("  (matplotlib not installed: no plot)")
+        return
+    t = [s[0] for s in track]
+    fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
+    a1.plot(t, [-s[3] for s in track], label="altitude above origin")
+    a2.plot(t, [s[1] for s in track], label="north", color="tab:orange")
+    if target:
+        a1.axhline(-target[0][2], ls="--", color="gray", label="take-off target")
+    a1.set_ylabel("m")
+    a2.set_ylabel("m")
+    a2.set_xlabel("simulated time [s]")
+    a1.legend()
+    a2.legend()
+    a1.set_title("takeoff_land.py: GUIDED take-off, hover, 50 m north, LAND")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    print(f"  plot saved to {path}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--connect", default="udpin:127.0.0.1:14550", help="pymavlink URL")
@@ -103,6 +133,7 @@ def main(argv=None) -> int:
     ap.add_argument("--distance", type=float, default=50.0, help="flight north, m")
     ap.add_argument("--tolerance", type=float, default=0.2, help="hover error limit, m")
     ap.add_argument("--wall-timeout", type=float, default=60.0, help="dead-link timeout, s")
+    ap.add_argument("--plot", default=None, metavar="PNG", help="save altitude/north-position plot")
     args = ap.parse_args(argv)
     v = Vehicle(args.connect, args.wall_timeout)
     print(f"takeoff_land: waiting for a vehicle on {args.connect}")
@@ -154,7 +185,9 @@ def main(argv=None) -> int:
               f"{math.dist(v.pos[:2], goal[:2]):.2f} m from the point")
     except Fail as exc:
         print(f"FAIL: {exc}")
+        save_plot(args.plot, v.track, None)
         return 1
+    save_plot(args.plot, v.track, (target, args.hold))
     ok = max_err <= args.tolerance
     print(f"{'PASS' if ok else 'FAIL'}: hover error {max_err:.3f} m "
           f"({'<=' if ok else '>'} {args.tolerance:g} m)")

@@ -10,8 +10,8 @@ import math
 from dataclasses import dataclass
 
 from autopilot.control.os4_attitude import Os4AttitudeGains, os4_attitude_torque
-from autopilot.control.position import (G, PositionGains, PositionState, commanded_accel,
-                                        thrust_vector)
+from autopilot.control.position import (G, PositionGains, PositionState, body_drag_ned,
+                                        commanded_accel, thrust_vector)
 from autopilot.types import Estimate, Setpoint, SetpointKind, Wrench
 from sitl.airframe import Airframe
 
@@ -48,6 +48,7 @@ class Os4Controller:
         self.inertia = airframe.inertia_kg_m2
         self.arm = airframe.arm_length_m
         self.max_thrust = airframe.max_thrust_n()
+        self.drag = airframe.body.drag_coeff_n_s2_m2     # the controller's model of F0
         self._saturated = False
         self._last_t: float | None = None
         # seed mode: sample-and-hold at seed_hz with one-sample delays
@@ -105,8 +106,9 @@ class Os4Controller:
                 acc = commanded_accel(est.pos_ned_m, est.vel_ned_m_s, sp.pos_ned_m, sp.vel_ned_m_s,
                                       sp.accel_ned_m_s2, sp.use_position_xy, sp.use_position_z,
                                       pg, self.state, dt, self._saturated)
+            f0 = body_drag_ned(est.q_ned_frd, est.vel_ned_m_s, self.drag)
             roll_d, pitch_d, thrust, _ = thrust_vector(acc, sp.yaw_rad, est.q_ned_frd, self.mass,
-                                                       pg.angle_max, self.max_thrust)
+                                                       pg.angle_max, self.max_thrust, f0)
             if sp.kind == SetpointKind.ATTITUDE_ALT:
                 roll_d, pitch_d = sp.roll_rad, sp.pitch_rad
         lim = pg.angle_max

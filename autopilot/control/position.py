@@ -80,15 +80,16 @@ def commanded_accel(pos, vel, sp_pos, sp_vel, sp_acc, use_xy_pos: bool, use_z_po
 
 
 def thrust_vector(accel_ned, yaw_d: float, q_ned_frd, mass_kg: float, angle_max: float,
-                  max_thrust_n: float) -> tuple[float, float, float, bool]:
+                  max_thrust_n: float, drag_ned_n=(0.0, 0.0, 0.0)) -> tuple[float, float, float, bool]:
     """(roll_d, pitch_d, thrust_n, tilt_limited) from a commanded NED acceleration.
 
-    Direction: eq. 8, (R e3)_d = (g e3 - a)/|g e3 - a| (F0 not modelled in the controller).
+    Direction: eq. 8, (R e3)_d = (m g e3 + F0 - m a)/|...|, F0 = the modelled body drag.
     The lean is limited to angle_max by shortening the horizontal part (height has priority).
     Magnitude: eq. 17 with the current attitude, T = m (g - a_z) / (cos phi cos theta).
     """
-    tx, ty = -accel_ned[0], -accel_ned[1]
-    tz = G - accel_ned[2]
+    tx = -accel_ned[0] + drag_ned_n[0] / mass_kg
+    ty = -accel_ned[1] + drag_ned_n[1] / mass_kg
+    tz = G - accel_ned[2] + drag_ned_n[2] / mass_kg
     if tz < 0.1 * G:          # never command a thrust that points up (denominator of eq. 8)
         tz = 0.1 * G
     limited = False
@@ -115,6 +116,22 @@ def thrust_vector(accel_ned, yaw_d: float, q_ned_frd, mass_kg: float, angle_max:
         thrust = max_thrust_n
         limited = True
     return roll_d, pitch_d, thrust, limited
+
+
+def body_drag_ned(q_ned_frd, vel_ned, coeff_frd) -> tuple[float, float, float]:
+    """F0 of seed 002 eq. 7: quadratic drag per body axis, -c v|v| in FRD, rotated to NED
+    (ground velocity: the controller does not know the wind)."""
+    w, x, y, z = q_ned_frd
+    vn, ve, vd = vel_ned
+    # R^T v (NED -> FRD)
+    u = (1 - 2 * (y * y + z * z)) * vn + 2 * (x * y + w * z) * ve + 2 * (x * z - w * y) * vd
+    v = 2 * (x * y - w * z) * vn + (1 - 2 * (x * x + z * z)) * ve + 2 * (y * z + w * x) * vd
+    s = 2 * (x * z + w * y) * vn + 2 * (y * z - w * x) * ve + (1 - 2 * (x * x + y * y)) * vd
+    cx, cy, cz = coeff_frd
+    fx, fy, fz = -cx * u * abs(u), -cy * v * abs(v), -cz * s * abs(s)
+    return ((1 - 2 * (y * y + z * z)) * fx + 2 * (x * y - w * z) * fy + 2 * (x * z + w * y) * fz,
+            2 * (x * y + w * z) * fx + (1 - 2 * (x * x + z * z)) * fy + 2 * (y * z - w * x) * fz,
+            2 * (x * z - w * y) * fx + 2 * (y * z + w * x) * fy + (1 - 2 * (x * x + y * y)) * fz)
 
 
 def _clamp(v: float, lim: float) -> float:

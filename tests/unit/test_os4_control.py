@@ -133,3 +133,33 @@ def test_flight_on_the_complementary_estimator():
     c.set_guided_target((30.0, 0.0, target[2]), None, None, None, None)
     f = L.run_for(20.0)
     assert math.dist(f.pos_ned_m, (30.0, 0.0, target[2])) < 1.5
+
+
+def test_drag_feed_forward_of_eq7_arrives_without_offset():
+    """Seed 002 eq. 7 keeps F0 (body drag); with it the 5 m/s leg ends on the point."""
+    L = OfflineLoop(load_airframe("os4"))
+    L.run_for(0.5)
+    c = L.commander
+    c.set_mode(CopterMode.GUIDED)
+    c.arm()
+    c.takeoff(10.0)
+    L.run_for(10.0)
+    z = c.home_ned[2] - 10.0
+    c.set_guided_target((50.0, 0.0, z), None, None, None, None)
+    speeds = []
+    f = L.run_for(20.0, lambda f, _: speeds.append(f.vel_ned_m_s[0]))
+    assert max(speeds) == pytest.approx(c.p["WPNAV_SPEED"] / 100.0, rel=0.05)
+    assert math.dist(f.pos_ned_m, (50.0, 0.0, z)) < 0.05
+
+
+def test_controller_drag_model_matches_the_physics():
+    from autopilot.control.position import body_drag_ned
+    from simbridge.aero.drag import body_drag
+    from autopilot.control.attitude_math import rotate_frd_to_ned
+    q = euler_to_quat(0.1, -0.2, 0.7)
+    v_ned = (4.0, -2.0, 1.0)
+    c = (0.01, 0.02, 0.03)
+    w, x, y, z = q
+    v_frd = rotate_frd_to_ned((w, -x, -y, -z), v_ned)
+    expect = rotate_frd_to_ned(q, body_drag(*c, *v_frd))
+    assert body_drag_ned(q, v_ned, c) == pytest.approx(expect, abs=1e-12)
