@@ -1,7 +1,7 @@
 # Position loop by thrust vectoring (seed 002 eq. 6-8): beta = m (kp e_p + kv e_v) as a
 # cascade v_cmd = P_pos e_p (limited), a_cmd = P_vel (v_cmd - v) + I_vel int(...).
 PSC_POSXY_P: {type: float, default: 1.0, min: 0.0, max: 10.0, unit: "1/s", description: "Horizontal position error to velocity gain"}
-PSC_VELXY_P: {type: float, default: 2.0, min: 0.0, max: 20.0, unit: "1/s", description: "Horizontal velocity error to acceleration gain"}
+PSC_VELXY_P: {type: float, default: 3.0, min: 0.0, max: 20.0, unit: "1/s", description: "Horizontal velocity error to acceleration gain"}
 PSC_VELXY_I: {type: float, default: 0.5, min: 0.0, max: 10.0, unit: "1/s^2", description: "Horizontal velocity error integrator gain"}
 PSC_VELXY_IMAX: {type: float, default: 200.0, min: 0.0, max: 1000.0, unit: "cm/s/s", description: "Horizontal velocity integrator limit"}
 PSC_POSZ_P: {type: float, default: 1.0, min: 0.0, max: 10.0, unit: "1/s", description: "Vertical position error to climb-rate gain"}
