@@ -1,0 +1,302 @@
+"""COMMAND_LONG / COMMAND_INT: one dispatcher, one COMMAND_ACK per command.
+
+Both message kinds become a `Cmd` (params p1..p7; for COMMAND_INT p5/p6 are the raw x/y ints and
+`frame` is set). Handlers return an `Outcome`: the MAV_RESULT, an optional reason (sent as
+STATUSTEXT) and messages to send after the ACK. Retransmissions of a non-idempotent command
+(same requester, command and params within `DUPLICATE_WINDOW_S`) get the first ACK again
+without re-running it. NaN params mean "default / unchanged"; NaN/inf/absurd values that matter
+are DENIED. Handlers never raise: a bug becomes FAILED.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from autopilot.mavlink import frames
+from autopilot.mavlink.dialect import mavlink as M
+from autopilot.mavlink.frames import FrameError, degE7
+from autopilot.mavlink.telemetry import BUILDERS
+from autopilot.vehicle_api import CommandResult, CopterMode, MavResult
+from sitl.geo import GeoOrigin
+
+DUPLICATE_WINDOW_S = 1.0
+_UNSUPPORTED_FRAME = getattr(M, "MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME", MavResult.DENIED)
+FORCE_ARM_MAGIC = 2989
+FORCE_DISARM_MAGIC = 21196
+
+SEV_CRITICAL = M.MAV_SEVERITY_CRITICAL
+SEV_WARNING = M.MAV_SEVERITY_WARNING
+SEV_INFO = M.MAV_SEVERITY_INFO
+
+ID_AUTOPILOT_VERSION = M.MAVLINK_MSG_ID_AUTOPILOT_VERSION
+ID_HOME_POSITION = M.MAVLINK_MSG_ID_HOME_POSITION
+ID_MESSAGE_INTERVAL = M.MAVLINK_MSG_ID_MESSAGE_INTERVAL
+UNSUPPORTED_REQUESTS = frozenset((300, 395, 397, 435))   # PROTOCOL_VERSION, COMP_INFO/METADATA,
+#                                                          AVAILABLE_MODES (not in this dialect)
+
+
+@dataclass(slots=True)
+class Cmd:
+    command: int
+    p: tuple                 # p1..p7 (index 0..6)
+    frame: int | None        # COMMAND_INT frame, None for COMMAND_LONG
+    src_sys: int
+    src_comp: int
+
+    @property
+    def is_int(self) -> bool:
+        return self.frame is not None
+
+
+@dataclass(slots=True)
+class Outcome:
+    result: int
+    reason: str = ""
+    severity: int = SEV_WARNING
+    send: list = field(default_factory=list)     # messages after the ACK (requesting link)
+    broadcast: bool = False                      # send `send` on every link instead
+
+
+def _nan(v) -> bool:
+    return v != v
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and math.isfinite(v)
+
+
+def _from_result(r: CommandResult, severity: int = SEV_WARNING) -> Outcome:
+    res = int(r.result)
+    sev = SEV_INFO if res == MavResult.ACCEPTED else severity
+    return Outcome(res, r.reason or "", sev)
+
+
+def cmd_from_long(msg) -> Cmd:
+    return Cmd(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5,
+                             msg.param6, msg.param7), None, msg.get_srcSystem(),
+               msg.get_srcComponent())
+
+
+def cmd_from_int(msg) -> Cmd:
+    return Cmd(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y,
+                             msg.z), msg.frame, msg.get_srcSystem(), msg.get_srcComponent())
+
+
+class CommandDispatcher:
+    """Maps MAV_CMDs onto VehicleApi; `ctx` (the GcsService) supplies status, streams, params."""
+
+    NON_IDEMPOTENT = frozenset((
+        M.MAV_CMD_COMPONENT_ARM_DISARM, M.MAV_CMD_NAV_TAKEOFF, M.MAV_CMD_NAV_LAND,
+        M.MAV_CMD_NAV_RETURN_TO_LAUNCH, M.MAV_CMD_DO_SET_MODE, M.MAV_CMD_NAV_LOITER_UNLIM,
+        M.MAV_CMD_DO_REPOSITION, M.MAV_CMD_DO_SET_HOME, M.MAV_CMD_CONDITION_YAW,
+        M.MAV_CMD_DO_CHANGE_SPEED, M.MAV_CMD_MISSION_START))
+
+    def __init__(self, vehicle, ctx):
+        self.vehicle = vehicle
+        self.ctx = ctx
+        self._recent: dict[tuple, tuple] = {}     # (sys, comp, cmd) -> (key, wall, outcome)
+        self.executed = 0
+        self.handlers = {
+            M.MAV_CMD_COMPONENT_ARM_DISARM: self._arm_disarm,
+            M.MAV_CMD_DO_SET_MODE: self._do_set_mode,
+            M.MAV_CMD_NAV_TAKEOFF: self._takeoff,
+            M.MAV_CMD_NAV_LAND: lambda c, s, ln: _from_result(self.vehicle.land()),
+            M.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+                lambda c, s, ln: _from_result(self.vehicle.return_to_launch()),
+            M.MAV_CMD_NAV_LOITER_UNLIM:
+                lambda c, s, ln: _from_result(self.vehicle.set_mode(int(CopterMode.LOITER))),
+            M.MAV_CMD_MISSION_START:
+                lambda c, s, ln: Outcome(MavResult.DENIED, "Mission: no mission loaded"),
+            M.MAV_CMD_DO_REPOSITION: self._reposition,
+            M.MAV_CMD_DO_CHANGE_SPEED: self._change_speed,
+            M.MAV_CMD_CONDITION_YAW: self._condition_yaw,
+            M.MAV_CMD_DO_SET_HOME: self._set_home,
+            M.MAV_CMD_REQUEST_MESSAGE: self._request_message,
+            M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._request_capabilities,
+            M.MAV_CMD_GET_HOME_POSITION:
+                lambda c, s, ln: self._send_message(ID_HOME_POSITION, s, ln, 0),
+            M.MAV_CMD_SET_MESSAGE_INTERVAL: self._set_message_interval,
+            M.MAV_CMD_GET_MESSAGE_INTERVAL: self._get_message_interval,
+            M.MAV_CMD_RUN_PREARM_CHECKS: self._run_prearm_checks,
+            M.MAV_CMD_PREFLIGHT_STORAGE: self._preflight_storage,
+        }
+
+    # -- entry -------------------------------------------------------------------------------
+    def handle(self, cmd: Cmd, status, link, now_wall: float) -> Outcome:
+        """Execute (or recognise a retransmission of) one command; never raises."""
+        dup_key = None
+        if cmd.command in self.NON_IDEMPOTENT:
+            key = tuple(None if _nan(v) else v for v in cmd.p) + (cmd.frame,)
+            dup_key = (cmd.src_sys, cmd.src_comp, cmd.command)
+            prev = self._recent.get(dup_key)
+            if prev is not None and prev[0] == key and now_wall - prev[1] <= DUPLICATE_WINDOW_S:
+                return Outcome(prev[2].result)         # same ACK, no re-run, no new text
+        handler = self.handlers.get(cmd.command)
+        if handler is None:
+            out = Outcome(MavResult.UNSUPPORTED)
+        else:
+            try:
+                out = handler(cmd, status, link)
+                self.executed += 1
+            except FrameError as exc:
+                out = Outcome(MavResult.DENIED, f"Command {cmd.command}: {exc}")
+            except Exception as exc:                   # never let a bug kill the link
+                out = Outcome(MavResult.FAILED, f"Command {cmd.command} failed: {exc}"[:200])
+        if dup_key is not None:
+            self._recent[dup_key] = (key, now_wall, out)
+            if len(self._recent) > 256:
+                self._recent.pop(next(iter(self._recent)))
+        return out
+
+    # -- vehicle actions -----------------------------------------------------------------------
+    def _arm_disarm(self, c: Cmd, status, link) -> Outcome:
+        p1, p2 = c.p[0], c.p[1]
+        if not _finite(p1) or p1 not in (0.0, 1.0):
+            return Outcome(MavResult.DENIED, "Arm: param1 must be 0 or 1")
+        force = _finite(p2) and int(p2) in (FORCE_ARM_MAGIC, FORCE_DISARM_MAGIC)
+        if p1 == 1.0:
+            return _from_result(self.vehicle.arm(force=force), SEV_CRITICAL)
+        return _from_result(self.vehicle.disarm(force=force), SEV_CRITICAL)
+
+    def _do_set_mode(self, c: Cmd, status, link) -> Outcome:
+        p1, p2 = c.p[0], c.p[1]
+        if not _finite(p1) or not int(p1) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            return Outcome(MavResult.UNSUPPORTED, "Mode: only custom modes are supported")
+        if not _finite(p2) or p2 != int(p2) or not 0 <= p2 <= 255:
+            return Outcome(MavResult.DENIED, "Mode: bad mode number")
+        return _from_result(self.vehicle.set_mode(int(p2)))
+
+    def _takeoff(self, c: Cmd, status, link) -> Outcome:
+        alt = c.p[6]
+        if _nan(alt) or alt == 0:
+            alt = math.nan                               # vehicle's default takeoff altitude
+        elif not _finite(alt):
+            return Outcome(MavResult.DENIED, "Takeoff: bad altitude")
+        elif c.is_int and c.frame in frames.AMSL_FRAMES:
+            alt = alt - frames.home_alt_amsl(status)
+        if _finite(alt) and not 0.0 < alt <= 10_000.0:
+            return Outcome(MavResult.DENIED, f"Takeoff: altitude {alt:g} m out of range")
+        return _from_result(self.vehicle.takeoff(float(alt)))
+
+    def _reposition(self, c: Cmd, status, link) -> Outcome:
+        p = c.p
+        if c.is_int:
+            frame = c.frame
+            lat, lon = degE7(p[4]), degE7(p[5])
+            if p[4] == 0 and p[5] == 0:                  # "unset" from some senders
+                lat = lon = math.nan
+        else:
+            frame = M.MAV_FRAME_GLOBAL                   # ArduPilot's default for COMMAND_LONG
+            lat, lon = p[4], p[5]
+        if frame not in frames.GLOBAL_FRAMES:
+            return Outcome(_UNSUPPORTED_FRAME, f"Reposition: unsupported frame {frame}")
+        pos = frames.global_to_ned(status, lat, lon, p[6], frame)
+        yaw = None if not _finite(p[3]) else math.radians(p[3])
+        flags = int(p[1]) if _finite(p[1]) else 0
+        change_mode = bool(flags & M.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE)
+        return _from_result(self.vehicle.reposition(pos, yaw, change_mode))
+
+    def _change_speed(self, c: Cmd, status, link) -> Outcome:
+        speed = c.p[1]
+        if _nan(speed) or speed == -1:
+            return Outcome(MavResult.ACCEPTED)           # "no change"
+        if not _finite(speed) or not 0.0 <= speed <= 200.0:
+            return Outcome(MavResult.DENIED, f"Speed: {speed:g} m/s out of range")
+        return _from_result(self.vehicle.change_speed(float(speed)))
+
+    def _condition_yaw(self, c: Cmd, status, link) -> Outcome:
+        ang, rate, direction, rel = c.p[0], c.p[1], c.p[2], c.p[3]
+        if not _finite(ang) or abs(ang) > 3600.0:
+            return Outcome(MavResult.DENIED, "Yaw: bad angle")
+        rate = 0.0 if not _finite(rate) else rate
+        direction = int(direction) if _finite(direction) else 0
+        direction = 1 if direction > 0 else -1 if direction < 0 else 0
+        relative = _finite(rel) and rel != 0
+        return _from_result(self.vehicle.condition_yaw(math.radians(ang), math.radians(rate),
+                                                       relative, direction))
+
+    def _set_home(self, c: Cmd, status, link) -> Outcome:
+        p = c.p
+        if _finite(p[0]) and p[0] == 1:
+            return _from_result(self.vehicle.set_home(None))
+        if c.is_int:
+            frame = c.frame
+            lat, lon = degE7(p[4]), degE7(p[5])
+        else:
+            frame = M.MAV_FRAME_GLOBAL
+            lat, lon = p[4], p[5]
+        alt = p[6]
+        if not (_finite(lat) and _finite(lon) and _finite(alt)) or abs(lat) > 90 \
+                or abs(lon) > 180 or not frames.ALT_LIMITS_M[0] <= alt <= frames.ALT_LIMITS_M[1]:
+            return Outcome(MavResult.DENIED, "Home: bad location")
+        if frame in frames.RELATIVE_FRAMES:
+            alt = alt + frames.home_alt_amsl(status)
+        elif frame not in frames.AMSL_FRAMES:
+            return Outcome(MavResult.DENIED, f"Home: unsupported frame {frame}")
+        return _from_result(self.vehicle.set_home(GeoOrigin(float(lat), float(lon), float(alt))))
+
+    # -- messages and streams ------------------------------------------------------------------
+    def _send_message(self, msg_id: int, status, link, target: float) -> Outcome:
+        builder = BUILDERS.get(msg_id)
+        if builder is None:
+            return Outcome(MavResult.UNSUPPORTED)
+        msg = builder(status, self.ctx.ident)
+        if msg is None:
+            return Outcome(MavResult.FAILED)              # e.g. no home yet
+        return Outcome(MavResult.ACCEPTED, send=[msg], broadcast=_finite(target) and target == 2)
+
+    def _interval_msg(self, msg_id, link):
+        return M.MAVLink_message_interval_message(int(msg_id) & 0xFFFF,
+                                                  link.streams.interval_us(int(msg_id)))
+
+    def _request_message(self, c: Cmd, status, link) -> Outcome:
+        mid = c.p[0]
+        if not _finite(mid) or mid != int(mid) or not 0 <= mid <= 0xFFFFFF:
+            return Outcome(MavResult.DENIED)
+        mid = int(mid)
+        if mid in UNSUPPORTED_REQUESTS:
+            return Outcome(MavResult.UNSUPPORTED)
+        if mid == ID_MESSAGE_INTERVAL:
+            q = c.p[1]
+            if not _finite(q) or not 0 <= q <= 0xFFFF:
+                return Outcome(MavResult.DENIED)
+            return Outcome(MavResult.ACCEPTED, send=[self._interval_msg(q, link)])
+        return self._send_message(mid, status, link, c.p[6])
+
+    def _request_capabilities(self, c: Cmd, status, link) -> Outcome:
+        if _finite(c.p[0]) and c.p[0] == 1:
+            return self._send_message(ID_AUTOPILOT_VERSION, status, link, 0)
+        return Outcome(MavResult.ACCEPTED)
+
+    def _set_message_interval(self, c: Cmd, status, link) -> Outcome:
+        mid, us = c.p[0], c.p[1]
+        if not _finite(mid) or not _finite(us):
+            return Outcome(MavResult.DENIED)
+        targets = self.ctx.links if (_finite(c.p[6]) and c.p[6] == 2) else [link]
+        res = MavResult.ACCEPTED
+        for ln in targets:
+            res = ln.streams.set_interval_us(mid, us)
+        return Outcome(int(res))
+
+    def _get_message_interval(self, c: Cmd, status, link) -> Outcome:
+        mid = c.p[0]
+        if not _finite(mid) or not 0 <= mid <= 0xFFFF:
+            return Outcome(MavResult.DENIED)
+        return Outcome(MavResult.ACCEPTED, send=[self._interval_msg(mid, link)])
+
+    def _run_prearm_checks(self, c: Cmd, status, link) -> Outcome:
+        if status.armed:
+            return Outcome(MavResult.DENIED, "PreArm: vehicle is armed")
+        out = Outcome(MavResult.ACCEPTED)
+        texts = [f"PreArm: {f}" for f in status.prearm_failures] or (
+            [] if status.prearm_ok else ["PreArm: checks failing"])
+        if not texts:
+            texts = ["PreArm: all checks passed"]
+        for t in texts:
+            self.ctx.statustext(SEV_CRITICAL if status.prearm_failures else SEV_INFO, t)
+        return out
+
+    def _preflight_storage(self, c: Cmd, status, link) -> Outcome:
+        if _finite(c.p[0]) and c.p[0] == 1:
+            return Outcome(MavResult.ACCEPTED)            # the store persists every write already
+        return Outcome(MavResult.UNSUPPORTED)

@@ -1,0 +1,14 @@
+"""The one place pymavlink is imported: MAVLink 2, ardupilotmega dialect.
+
+`MAVLINK20=1` must be set before pymavlink is first imported, otherwise mavutil loads the v1.0
+dialect and extension fields silently vanish (MAVLINK_COMPAT "Measured here").
+"""
+from __future__ import annotations
+
+import os
+
+os.environ["MAVLINK20"] = "1"
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink  # noqa: E402
+
+__all__ = ["mavlink"]

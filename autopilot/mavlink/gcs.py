@@ -1,0 +1,256 @@
+"""GcsService: the MAVLink ground-station layer in one object the autopilot loop calls.
+
+    gcs = GcsService(["udpout:127.0.0.1:14550", "udpin:0.0.0.0:14551"], sysid=1,
+                     airframe=airframe, params=store, vehicle=commander)
+    ...every frame (or every few):  gcs.service(status)
+
+`service()` polls every link without blocking, turns messages into VehicleApi calls, then sends
+whatever is due (heartbeat in wall time, streams in sim time, paced param dumps, STATUSTEXT).
+Nothing raised by a handler escapes; `errors` / `last_error` count and keep what went wrong.
+"""
+from __future__ import annotations
+
+import time
+
+from autopilot.mavlink import ftp, mission_min
+from autopilot.mavlink.commands import (SEV_WARNING, CommandDispatcher, Outcome, cmd_from_int,
+                                        cmd_from_long)
+from autopilot.mavlink.dialect import mavlink as M
+from autopilot.mavlink.frames import FrameError, global_target, local_target
+from autopilot.mavlink.links import open_links
+from autopilot.mavlink.params import ParamService
+from autopilot.mavlink.streams import LinkStreams
+from autopilot.mavlink.telemetry import BUILDERS, Identity, heartbeat, statustext_chunks
+
+_MISSION_TYPES = frozenset(("MISSION_REQUEST_LIST", "MISSION_REQUEST_INT", "MISSION_REQUEST",
+                            "MISSION_COUNT", "MISSION_CLEAR_ALL", "MISSION_ACK"))
+
+
+class GcsService:
+    def __init__(self, urls: list[str], sysid: int, airframe, params, vehicle,
+                 wall_clock=time.monotonic, unix_clock=time.time):
+        if not 1 <= int(sysid) <= 254:
+            raise ValueError(f"sysid {sysid} must be 1..254")
+        self.sysid = int(sysid)
+        self.vehicle = vehicle
+        self.wall = wall_clock
+        self.ident = Identity(self.sysid, int(airframe.mav_type_id),
+                              name=str(getattr(airframe, "name", "pysitl")), wall_time=unix_clock)
+        self.links = open_links(list(urls), self.sysid, wall_clock)
+        for ln in self.links:
+            ln.streams = LinkStreams()
+        self.commands = CommandDispatcher(vehicle, self)
+        self.params = ParamService(params, self)
+        self.status = None
+        self._hb_state = None
+        self._texts: list = []          # (message, link or None = all)
+        self._text_id = 0
+        self.errors = 0
+        self.rejected_targets = 0
+        self.last_error: str = ""
+        self.gcs_unix_time_us: int | None = None     # last SYSTEM_TIME from a GCS
+        self._handlers = {
+            "HEARTBEAT": self._on_heartbeat,
+            "COMMAND_LONG": self._on_command,
+            "COMMAND_INT": self._on_command,
+            "SET_MODE": self._on_set_mode,
+            "REQUEST_DATA_STREAM": self._on_request_data_stream,
+            "PARAM_REQUEST_LIST": self._on_param_list,
+            "PARAM_REQUEST_READ": self._on_param_read,
+            "PARAM_SET": self._on_param_set,
+            "FILE_TRANSFER_PROTOCOL": self._on_ftp,
+            "SET_POSITION_TARGET_LOCAL_NED": self._on_target,
+            "SET_POSITION_TARGET_GLOBAL_INT": self._on_target,
+            "MANUAL_CONTROL": self._on_manual_control,
+            "SYSTEM_TIME": self._on_system_time,
+            "TIMESYNC": self._on_timesync,
+            "PING": self._on_ping,
+        }
+        for t in _MISSION_TYPES:
+            self._handlers[t] = self._on_mission
+
+    # -- public --------------------------------------------------------------------------------
+    def service(self, status) -> None:
+        """Poll, dispatch, send what is due. Cheap when idle; never raises."""
+        self.status = status
+        now = self.wall()
+        handlers = self._handlers
+        for ln in self.links:
+            msgs = ln.poll()
+            if msgs:
+                for m in msgs:
+                    h = handlers.get(m.get_type())
+                    if h is None:
+                        continue
+                    if m.get_srcSystem() == self.sysid and m.get_srcComponent() == 1:
+                        continue                               # our own echo
+                    try:
+                        h(ln, m, status, now)
+                    except Exception as exc:
+                        self._fail(exc, m)
+        try:
+            self._send_due(status, now)
+        except Exception as exc:
+            self._fail(exc, None)
+
+    def statustext(self, severity: int, text: str, link=None) -> None:
+        """Queue STATUSTEXT to all links (or one); text > 50 chars goes out in chunks."""
+        try:
+            self._text_id = self._text_id % 65535 + 1
+            for msg in statustext_chunks(severity, str(text), self._text_id):
+                self._texts.append((msg, link))
+        except Exception as exc:
+            self._fail(exc, None)
+
+    def last_gcs_heartbeat_wall(self) -> float | None:
+        """Wall-clock time of the latest GCS HEARTBEAT on any link (None: never)."""
+        ts = [ln.last_gcs_heartbeat_wall for ln in self.links
+              if ln.last_gcs_heartbeat_wall is not None]
+        return max(ts) if ts else None
+
+    def close(self) -> None:
+        for ln in self.links:
+            ln.close()
+
+    # -- sending -------------------------------------------------------------------------------
+    def _send_due(self, status, now: float) -> None:
+        hb_state = (status.armed, status.custom_mode, status.guided_active)
+        if hb_state != self._hb_state:
+            self._hb_state = hb_state
+            for ln in self.links:
+                ln.streams.force_heartbeat()
+        t = status.time_s
+        built: dict | None = None
+        for ln in self.links:
+            if not ln.has_peer:
+                continue
+            st = ln.streams
+            if now >= st.next_heartbeat_wall and st.heartbeat_due(now):
+                ln.send(heartbeat(status, self.ident))
+            if t >= st.next_min:
+                due = st.due(t)
+                if due:
+                    if built is None:
+                        built = {}
+                    for mid in due:
+                        msg = built.get(mid, False)
+                        if msg is False:
+                            try:
+                                msg = BUILDERS[mid](status, self.ident)
+                            except Exception as exc:
+                                self._fail(exc, None)
+                                msg = None
+                            built[mid] = msg
+                        if msg is not None:
+                            ln.send(msg)
+        p = self.params
+        if p.active_dumps or p._changed:
+            p.service(now)
+        if self._texts:
+            texts, self._texts = self._texts, []
+            for msg, link in texts:
+                for ln in ([link] if link is not None else self.links):
+                    ln.send(msg)
+
+    def _fail(self, exc: Exception, msg) -> None:
+        self.errors += 1
+        self.last_error = f"{type(exc).__name__}: {exc} (while handling {msg and msg.get_type()})"
+
+    def _for_us(self, m, comp_ok=(0, 1)) -> bool:
+        return m.target_system in (0, self.sysid) and m.target_component in comp_ok
+
+    # -- inbound handlers ------------------------------------------------------------------------
+    def _on_heartbeat(self, ln, m, status, now) -> None:
+        if m.type == M.MAV_TYPE_GCS:
+            ln.last_gcs_heartbeat_wall = now
+
+    def _on_command(self, ln, m, status, now) -> None:
+        if not self._for_us(m):
+            return
+        cmd = cmd_from_long(m) if m.get_type() == "COMMAND_LONG" else cmd_from_int(m)
+        out: Outcome = self.commands.handle(cmd, status, ln, now)
+        ln.send(M.MAVLink_command_ack_message(cmd.command & 0xFFFF, int(out.result), 0, 0,
+                                              cmd.src_sys, cmd.src_comp))
+        for msg in out.send:
+            for target in (self.links if out.broadcast else [ln]):
+                target.send(msg)
+        if out.reason:
+            self.statustext(out.severity, out.reason)
+
+    def _on_set_mode(self, ln, m, status, now) -> None:
+        if m.target_system != self.sysid:
+            return
+        if not m.base_mode & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            self.statustext(SEV_WARNING, "Mode: only custom modes are supported")
+            return
+        r = self.vehicle.set_mode(int(m.custom_mode))
+        if r.reason:
+            self.statustext(SEV_WARNING, r.reason)
+
+    def _on_request_data_stream(self, ln, m, status, now) -> None:
+        if not self._for_us(m):
+            return
+        ln.streams.request_data_stream(m.req_stream_id, float(m.req_message_rate),
+                                       bool(m.start_stop))
+
+    def _on_param_list(self, ln, m, status, now) -> None:
+        if self._for_us(m):
+            self.params.handle_request_list(ln, m, now)
+
+    def _on_param_read(self, ln, m, status, now) -> None:
+        if self._for_us(m):
+            self.params.handle_request_read(ln, m)
+
+    def _on_param_set(self, ln, m, status, now) -> None:
+        if self._for_us(m):
+            self.params.handle_set(ln, m)
+
+    def _on_ftp(self, ln, m, status, now) -> None:
+        reply = ftp.reply_for(m, self.sysid)
+        if reply is not None:
+            ln.send(reply)
+
+    def _on_mission(self, ln, m, status, now) -> None:
+        for reply in mission_min.handle(m, status, self.sysid):
+            ln.send(reply)
+
+    def _on_target(self, ln, m, status, now) -> None:
+        if not self._for_us(m):
+            return
+        try:
+            if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED":
+                pos, vel, acc, yaw, yaw_rate = local_target(status, m)
+            else:
+                pos, vel, acc, yaw, yaw_rate = global_target(status, m)
+        except FrameError:
+            self.rejected_targets += 1
+            return
+        if pos is None and vel is None and acc is None and yaw is None and yaw_rate is None:
+            return
+        self.vehicle.set_guided_target(pos, vel, acc, yaw, yaw_rate)
+
+    def _on_manual_control(self, ln, m, status, now) -> None:
+        if m.target != self.sysid:
+            return
+
+        def axis(v, lo):
+            v = float(v)
+            return max(lo, min(1000.0, v)) / 1000.0
+        self.vehicle.manual_control(axis(m.x, -1000.0), axis(m.y, -1000.0), axis(m.z, 0.0),
+                                    axis(m.r, -1000.0))
+
+    def _on_system_time(self, ln, m, status, now) -> None:
+        if m.time_unix_usec > 0:
+            self.gcs_unix_time_us = int(m.time_unix_usec)
+
+    def _on_timesync(self, ln, m, status, now) -> None:
+        if m.tc1 == 0:
+            ln.send(M.MAVLink_timesync_message(int(status.time_s * 1e9), m.ts1))
+
+    def _on_ping(self, ln, m, status, now) -> None:
+        if m.target_system == 0 and m.target_component == 0:
+            ln.send(M.MAVLink_ping_message(m.time_usec, m.seq, m.get_srcSystem(),
+                                           m.get_srcComponent()))
+
+
+__all__ = ["GcsService"]

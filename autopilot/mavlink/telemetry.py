@@ -1,0 +1,333 @@
+"""Pure builders: VehicleStatus -> pymavlink message objects (ArduCopter identity).
+
+Every builder takes `(status, ident)` and returns a message or None (nothing meaningful to
+send, e.g. HOME_POSITION before home is set). Values are clamped to their wire types so packing
+never fails. `time_boot_ms` is simulated time.
+"""
+from __future__ import annotations
+
+import math
+import time
+import zlib
+from dataclasses import dataclass, field
+
+from autopilot.mavlink.dialect import mavlink as M
+from sitl.geo import ned_to_geodetic
+
+ARDUCOPTER_VERSION = (4, 5, 0)
+FIRMWARE_VERSION_TYPE_OFFICIAL = 255
+VENDOR_ID = 0x1209                  # pid.codes open-source vendor id
+PRODUCT_ID = 0x5741
+
+# What is honestly implemented (see docs/mavlink.md); FENCE/RALLY/TERRAIN are not.
+CAPABILITIES = (M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+                | M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+                | M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
+                | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+                | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT)
+
+_SENSOR_ALIASES = {"GYRO": "3D_GYRO", "ACCEL": "3D_ACCEL", "MAG": "3D_MAG",
+                   "ABS_PRESSURE": "ABSOLUTE_PRESSURE", "DIFF_PRESSURE": "DIFFERENTIAL_PRESSURE"}
+PREARM_BIT = M.MAV_SYS_STATUS_PREARM_CHECK
+
+
+def sensor_bit(name: str) -> int:
+    """'GYRO' / '3D_GYRO' / 'MAV_SYS_STATUS_SENSOR_3D_GYRO' / 'PREARM_CHECK' -> bit (0 if unknown)."""
+    n = name.upper()
+    for prefix in ("MAV_SYS_STATUS_SENSOR_", "MAV_SYS_STATUS_"):
+        if n.startswith(prefix):
+            n = n[len(prefix):]
+    n = _SENSOR_ALIASES.get(n, n)
+    return int(getattr(M, "MAV_SYS_STATUS_SENSOR_" + n, 0) or getattr(M, "MAV_SYS_STATUS_" + n, 0))
+
+
+_mask_cache: dict[frozenset, int] = {}
+
+
+def sensor_mask(names: frozenset) -> int:
+    m = _mask_cache.get(names)
+    if m is None:
+        m = 0
+        for n in names:
+            m |= sensor_bit(n)
+        m &= 0xFFFFFFFF
+        if len(_mask_cache) < 256:
+            _mask_cache[names] = m
+    return m
+
+
+@dataclass
+class Identity:
+    """Who we are on the wire; built once by GcsService."""
+    sysid: int
+    mav_type: int
+    name: str = "pysitl"
+    uid: int = 0
+    custom_version: bytes = b"pysitl\0\0"
+    wall_time: callable = field(default=time.time)   # SYSTEM_TIME.time_unix_usec
+
+    def __post_init__(self):
+        if not self.uid:
+            self.uid = (zlib.crc32(f"{self.name}:{self.sysid}".encode()) << 16) | 0x5053 | (1 << 60)
+
+
+def _clamp_int(v: float, lo: int, hi: int, bad: int | None = None) -> int:
+    if v != v or v in (math.inf, -math.inf):
+        return lo if bad is None else bad
+    v = int(round(v))
+    return lo if v < lo else hi if v > hi else v
+
+
+def _ms(t: float) -> int:
+    return _clamp_int(t * 1000.0, 0, 0xFFFFFFFF)
+
+
+def _f(v) -> float:
+    """Float for the wire (None -> NaN)."""
+    return float("nan") if v is None else float(v)
+
+
+def euler_from_quat(q) -> tuple[float, float, float]:
+    """(w, x, y, z) rotating FRD into NED -> roll, pitch, yaw (ZYX), radians."""
+    w, x, y, z = q
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    s = 2.0 * (w * y - z * x)
+    pitch = math.asin(1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def yaw_of(status) -> float:
+    w, x, y, z = status.estimate.q_ned_frd
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def _heading_cdeg(status) -> int:
+    h = math.degrees(yaw_of(status)) % 360.0
+    return _clamp_int(h * 100.0, 0, 35999, 65535)
+
+
+def _home_alt(status) -> float:
+    return status.home.alt_amsl_m if status.home is not None else status.origin.alt_amsl_m
+
+
+# -- identity and state ------------------------------------------------------------------------
+def base_mode(status) -> int:
+    m = (M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED
+         | M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED)
+    if status.guided_active:
+        m |= M.MAV_MODE_FLAG_GUIDED_ENABLED
+    if status.armed:
+        m |= M.MAV_MODE_FLAG_SAFETY_ARMED
+    return m
+
+
+def heartbeat(status, ident: Identity):
+    return M.MAVLink_heartbeat_message(
+        ident.mav_type, M.MAV_AUTOPILOT_ARDUPILOTMEGA, base_mode(status),
+        _clamp_int(status.custom_mode, 0, 0xFFFFFFFF), _clamp_int(status.system_status, 0, 255), 3)
+
+
+def sys_status(status, ident: Identity):
+    s = status.sensors
+    present = sensor_mask(s.present) | PREARM_BIT
+    enabled = sensor_mask(s.enabled) | PREARM_BIT
+    health = sensor_mask(s.healthy) & ~PREARM_BIT
+    if status.prearm_ok:
+        health |= PREARM_BIT
+    return M.MAVLink_sys_status_message(
+        present, enabled, health, 0,
+        _clamp_int(status.battery_voltage_v * 1000.0, 0, 65534, 65535),
+        _clamp_int(status.battery_current_a * 100.0, -1, 32767, -1),
+        _clamp_int(status.battery_remaining_pct, -1, 100, -1),
+        0, 0, 0, 0, 0, 0)
+
+
+def extended_sys_state(status, ident: Identity):
+    return M.MAVLink_extended_sys_state_message(M.MAV_VTOL_STATE_UNDEFINED,
+                                                _clamp_int(int(status.landed_state), 0, 4))
+
+
+# -- attitude and position ---------------------------------------------------------------------
+def attitude(status, ident: Identity):
+    e = status.estimate
+    r, p, y = euler_from_quat(e.q_ned_frd)
+    w = e.omega_frd_rad_s
+    return M.MAVLink_attitude_message(_ms(status.time_s), r, p, y, w[0], w[1], w[2])
+
+
+def attitude_quaternion(status, ident: Identity):
+    e = status.estimate
+    q = e.q_ned_frd
+    w = e.omega_frd_rad_s
+    return M.MAVLink_attitude_quaternion_message(_ms(status.time_s), q[0], q[1], q[2], q[3],
+                                                 w[0], w[1], w[2], (0.0, 0.0, 0.0, 0.0))
+
+
+def global_position_int(status, ident: Identity):
+    e = status.estimate
+    n, ea, d = e.pos_ned_m
+    lat, lon, alt = ned_to_geodetic(status.origin, n, ea, d)
+    v = e.vel_ned_m_s
+    rel = status.home_ned_m[2] - d
+    I32 = 2 ** 31 - 1
+    return M.MAVLink_global_position_int_message(
+        _ms(status.time_s), _clamp_int(lat * 1e7, -900000000, 900000000, 0),
+        _clamp_int(lon * 1e7, -1800000000, 1800000000, 0),
+        _clamp_int(alt * 1000.0, -I32, I32, 0), _clamp_int(rel * 1000.0, -I32, I32, 0),
+        _clamp_int(v[0] * 100.0, -32767, 32767, 0), _clamp_int(v[1] * 100.0, -32767, 32767, 0),
+        _clamp_int(v[2] * 100.0, -32767, 32767, 0), _heading_cdeg(status))
+
+
+def local_position_ned(status, ident: Identity):
+    e = status.estimate
+    p, v = e.pos_ned_m, e.vel_ned_m_s
+    return M.MAVLink_local_position_ned_message(_ms(status.time_s), p[0], p[1], p[2],
+                                                v[0], v[1], v[2])
+
+
+def gps_raw_int(status, ident: Identity):
+    g = status.gps
+    t_us = _clamp_int(status.time_s * 1e6, 0, 2 ** 63 - 1)
+    if g is None:
+        return M.MAVLink_gps_raw_int_message(t_us, 0, 0, 0, 0, 65535, 65535, 65535, 65535, 255)
+    vn, ve, vd = g.vel_ned_m_s
+    gs = math.hypot(vn, ve)
+    cog = _clamp_int((math.degrees(math.atan2(ve, vn)) % 360.0) * 100.0, 0, 35999, 65535) \
+        if gs > 0.2 else 65535
+    I32 = 2 ** 31 - 1
+    return M.MAVLink_gps_raw_int_message(
+        t_us, _clamp_int(g.fix_type, 0, 8), _clamp_int(g.lat_deg * 1e7, -900000000, 900000000, 0),
+        _clamp_int(g.lon_deg * 1e7, -1800000000, 1800000000, 0),
+        _clamp_int(g.alt_amsl_m * 1000.0, -I32, I32, 0),
+        _clamp_int(g.eph_m * 100.0, 0, 65534, 65535), _clamp_int(g.epv_m * 100.0, 0, 65534, 65535),
+        _clamp_int(gs * 100.0, 0, 65534, 65535), cog, _clamp_int(g.satellites, 0, 254, 255),
+        _clamp_int(g.alt_amsl_m * 1000.0, -I32, I32, 0),
+        _clamp_int(g.eph_m * 1000.0, 0, 2 ** 32 - 1, 0), _clamp_int(g.epv_m * 1000.0, 0, 2 ** 32 - 1, 0),
+        0, 0, 0)
+
+
+def vfr_hud(status, ident: Identity):
+    e = status.estimate
+    v = e.vel_ned_m_s
+    _, _, alt = ned_to_geodetic(status.origin, *e.pos_ned_m)
+    hdg = _clamp_int(math.degrees(yaw_of(status)) % 360.0, 0, 359, 0)
+    return M.MAVLink_vfr_hud_message(_f(status.airspeed_m_s), math.hypot(v[0], v[1]), hdg,
+                                     _clamp_int(status.throttle_pct, 0, 100, 0), alt, -v[2])
+
+
+def home_position(status, ident: Identity):
+    h = status.home
+    if h is None:
+        return None
+    x, y, z = status.home_ned_m
+    I32 = 2 ** 31 - 1
+    return M.MAVLink_home_position_message(
+        _clamp_int(h.lat_deg * 1e7, -900000000, 900000000, 0),
+        _clamp_int(h.lon_deg * 1e7, -1800000000, 1800000000, 0),
+        _clamp_int(h.alt_amsl_m * 1000.0, -I32, I32, 0), x, y, z, (1.0, 0.0, 0.0, 0.0),
+        0.0, 0.0, 0.0, _clamp_int(status.time_s * 1e6, 0, 2 ** 63 - 1))
+
+
+# -- power, time, sensors, outputs ------------------------------------------------------------
+def battery_status(status, ident: Identity):
+    volts = [65535] * 10
+    volts[0] = _clamp_int(status.battery_voltage_v * 1000.0, 0, 65534, 65535)
+    return M.MAVLink_battery_status_message(
+        0, M.MAV_BATTERY_FUNCTION_ALL, M.MAV_BATTERY_TYPE_LIPO, 32767, volts,
+        _clamp_int(status.battery_current_a * 100.0, -1, 32767, -1),
+        _clamp_int(status.battery_consumed_mah, -1, 2 ** 31 - 1, -1), -1,
+        _clamp_int(status.battery_remaining_pct, -1, 100, -1), 0, M.MAV_BATTERY_CHARGE_STATE_OK,
+        (0, 0, 0, 0), 0, 0)
+
+
+def system_time(status, ident: Identity):
+    return M.MAVLink_system_time_message(_clamp_int(ident.wall_time() * 1e6, 0, 2 ** 63 - 1),
+                                         _ms(status.time_s))
+
+
+def scaled_pressure(status, ident: Identity):
+    p = status.baro_pressure_pa
+    if p is None:
+        return None
+    t = status.baro_temperature_c
+    return M.MAVLink_scaled_pressure_message(
+        _ms(status.time_s), _f(p) / 100.0, 0.0,
+        _clamp_int((t if t is not None else 25.0) * 100.0, -32767, 32767, 0), 0)
+
+
+_RC_NEUTRAL = (1500, 1500, 1000, 1500, 1500, 1500, 1500, 1500) + (65535,) * 10
+
+
+def rc_channels(status, ident: Identity):
+    return M.MAVLink_rc_channels_message(_ms(status.time_s), 8, *_RC_NEUTRAL, 255)
+
+
+def servo_output_raw(status, ident: Identity):
+    pwm = [_clamp_int(p, 0, 65535, 0) for p in status.pwm_us[:16]]
+    pwm += [0] * (16 - len(pwm))
+    return M.MAVLink_servo_output_raw_message(_clamp_int(status.time_s * 1e6, 0, 2 ** 32 - 1) & 0xFFFFFFFF,
+                                              0, *pwm)
+
+
+def mission_count_for(status) -> int:
+    """ArduPilot identity: home is item 0 once it is known; no real mission yet."""
+    return 1 if status.home is not None else 0
+
+
+def mission_current(status, ident: Identity):
+    return M.MAVLink_mission_current_message(0, mission_count_for(status),
+                                             M.MISSION_STATE_NO_MISSION, 0)
+
+
+def autopilot_version(status, ident: Identity):
+    major, minor, patch = ARDUCOPTER_VERSION
+    sw = (major << 24) | (minor << 16) | (patch << 8) | FIRMWARE_VERSION_TYPE_OFFICIAL
+    custom = list(ident.custom_version[:8].ljust(8, b"\0"))
+    return M.MAVLink_autopilot_version_message(
+        CAPABILITIES, sw, 0, 0, 0, custom, [0] * 8, [0] * 8, VENDOR_ID, PRODUCT_ID,
+        ident.uid & 0xFFFFFFFFFFFFFFFF, [0] * 18)
+
+
+def flight_information(status, ident: Identity):
+    arm_us = int(getattr(status, "extra", {}).get("arming_time_utc_us", 0) or 0)
+    return M.MAVLink_flight_information_message(_ms(status.time_s), arm_us, 0, 0, 0)
+
+
+def statustext_chunks(severity: int, text: str, msg_id: int) -> list:
+    """STATUSTEXT(s): <= 50 chars in one message (id 0); longer text in chunks (MAVLink 2 id,
+    chunk_seq), ending with a NUL-terminated chunk."""
+    raw = text.encode("ascii", errors="replace")
+    sev = _clamp_int(severity, 0, 7, 6)
+    if len(raw) <= 50:
+        return [M.MAVLink_statustext_message(sev, raw, 0, 0)]
+    chunks = [raw[i:i + 50] for i in range(0, len(raw), 50)]
+    if len(chunks[-1]) == 50:
+        chunks.append(b"")
+    chunks = chunks[:256]
+    return [M.MAVLink_statustext_message(sev, c, msg_id, i) for i, c in enumerate(chunks)]
+
+
+# id -> builder: everything the streams can send and REQUEST_MESSAGE can ask for.
+BUILDERS = {
+    M.MAVLINK_MSG_ID_HEARTBEAT: heartbeat,
+    M.MAVLINK_MSG_ID_SYS_STATUS: sys_status,
+    M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: extended_sys_state,
+    M.MAVLINK_MSG_ID_ATTITUDE: attitude,
+    M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: attitude_quaternion,
+    M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: global_position_int,
+    M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: local_position_ned,
+    M.MAVLINK_MSG_ID_GPS_RAW_INT: gps_raw_int,
+    M.MAVLINK_MSG_ID_VFR_HUD: vfr_hud,
+    M.MAVLINK_MSG_ID_HOME_POSITION: home_position,
+    M.MAVLINK_MSG_ID_BATTERY_STATUS: battery_status,
+    M.MAVLINK_MSG_ID_SYSTEM_TIME: system_time,
+    M.MAVLINK_MSG_ID_SCALED_PRESSURE: scaled_pressure,
+    M.MAVLINK_MSG_ID_RC_CHANNELS: rc_channels,
+    M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: servo_output_raw,
+    M.MAVLINK_MSG_ID_MISSION_CURRENT: mission_current,
+    M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
+    M.MAVLINK_MSG_ID_FLIGHT_INFORMATION: flight_information,
+}

@@ -1,0 +1,108 @@
+"""A VehicleApi stand-in for protocol tests: records every call, answers as configured."""
+from __future__ import annotations
+
+import math
+import time
+
+from autopilot.types import Estimate, GpsSample, LandedState
+from autopilot.vehicle_api import CommandResult, CopterMode, MavResult, SensorHealth, VehicleStatus
+from sitl.geo import DEFAULT_HOME, GeoOrigin
+
+SENSORS = frozenset({"GYRO", "ACCEL", "MAG", "ABS_PRESSURE", "GPS", "MOTOR_OUTPUTS", "BATTERY",
+                     "AHRS"})
+
+
+class FakeVehicle:
+    def __init__(self, clock=time.monotonic):
+        self.clock = clock
+        self.t0 = clock()
+        self.calls: list[tuple] = []
+        self.armed = False
+        self.mode = int(CopterMode.STABILIZE)
+        self.home: GeoOrigin | None = DEFAULT_HOME
+        self.pos = (0.0, 0.0, 0.0)
+        self.yaw = 0.0
+        self.arm_result = CommandResult.ok()
+        self.prearm_failures: tuple[str, ...] = ()
+        self.sim_speed = 1.0
+
+    # -- helpers ---------------------------------------------------------------------------------
+    def called(self, name: str) -> list[tuple]:
+        return [c for c in self.calls if c[0] == name]
+
+    def status(self) -> VehicleStatus:
+        t = (self.clock() - self.t0) * self.sim_speed
+        h = self.yaw / 2.0
+        est = Estimate(time_s=t, pos_ned_m=self.pos, vel_ned_m_s=(1.0, -2.0, 0.5),
+                       q_ned_frd=(math.cos(h), 0.0, 0.0, math.sin(h)),
+                       omega_frd_rad_s=(0.01, 0.02, 0.03))
+        gps = GpsSample(time_s=t, lat_deg=DEFAULT_HOME.lat_deg, lon_deg=DEFAULT_HOME.lon_deg,
+                        alt_amsl_m=DEFAULT_HOME.alt_amsl_m, vel_ned_m_s=(1.0, -2.0, 0.5),
+                        fix_type=3, satellites=12, eph_m=0.8, epv_m=1.2)
+        return VehicleStatus(
+            time_s=t, armed=self.armed, custom_mode=self.mode,
+            guided_active=self.mode == CopterMode.GUIDED,
+            landed_state=LandedState.IN_AIR if self.armed else LandedState.ON_GROUND,
+            system_status=4 if self.armed else 3, estimate=est, origin=DEFAULT_HOME,
+            home=self.home, home_ned_m=(0.0, 0.0, 0.0), gps=gps, baro_alt_m=584.0,
+            baro_pressure_pa=94500.0, baro_temperature_c=21.0, battery_voltage_v=16.2,
+            battery_current_a=12.5, battery_remaining_pct=87, battery_consumed_mah=120.0,
+            throttle_pct=40, rotor_speed_rad_s=(500.0,) * 4, pwm_us=(1500.0,) * 4,
+            sensors=SensorHealth(SENSORS, SENSORS, SENSORS),
+            prearm_ok=not self.prearm_failures, prearm_failures=self.prearm_failures)
+
+    # -- VehicleApi ------------------------------------------------------------------------------
+    def arm(self, force: bool = False) -> CommandResult:
+        self.calls.append(("arm", force))
+        if self.arm_result.result == MavResult.ACCEPTED:
+            self.armed = True
+        return self.arm_result
+
+    def disarm(self, force: bool = False) -> CommandResult:
+        self.calls.append(("disarm", force))
+        self.armed = False
+        return CommandResult.ok()
+
+    def set_mode(self, custom_mode: int) -> CommandResult:
+        self.calls.append(("set_mode", custom_mode))
+        if custom_mode not in set(int(m) for m in CopterMode):
+            return CommandResult(MavResult.DENIED, f"Mode: {custom_mode} not available")
+        self.mode = custom_mode
+        return CommandResult.ok()
+
+    def takeoff(self, alt_rel_m: float) -> CommandResult:
+        self.calls.append(("takeoff", alt_rel_m))
+        return CommandResult.ok()
+
+    def land(self) -> CommandResult:
+        self.calls.append(("land",))
+        return CommandResult.ok()
+
+    def return_to_launch(self) -> CommandResult:
+        self.calls.append(("return_to_launch",))
+        return CommandResult.ok()
+
+    def reposition(self, pos_ned_m, yaw_rad, change_mode) -> CommandResult:
+        self.calls.append(("reposition", pos_ned_m, yaw_rad, change_mode))
+        return CommandResult.ok()
+
+    def set_guided_target(self, pos_ned_m, vel_ned_m_s, accel_ned_m_s2, yaw_rad,
+                          yaw_rate_rad_s) -> CommandResult:
+        self.calls.append(("set_guided_target", pos_ned_m, vel_ned_m_s, accel_ned_m_s2, yaw_rad,
+                           yaw_rate_rad_s))
+        return CommandResult.ok()
+
+    def manual_control(self, x, y, z, r) -> None:
+        self.calls.append(("manual_control", x, y, z, r))
+
+    def set_home(self, home) -> CommandResult:
+        self.calls.append(("set_home", home))
+        return CommandResult.ok()
+
+    def change_speed(self, speed_m_s: float) -> CommandResult:
+        self.calls.append(("change_speed", speed_m_s))
+        return CommandResult.ok()
+
+    def condition_yaw(self, yaw_rad, rate_rad_s, relative, direction) -> CommandResult:
+        self.calls.append(("condition_yaw", yaw_rad, rate_rad_s, relative, direction))
+        return CommandResult.ok()
