@@ -104,7 +104,8 @@ class VehicleApi(Protocol):
     def set_mode(self, custom_mode: int) -> CommandResult: ...
 
     def takeoff(self, alt_rel_m: float) -> CommandResult:
-        """NAV_TAKEOFF: climb to `alt_rel_m` above home (GUIDED, armed, on the ground)."""
+        """NAV_TAKEOFF: climb to `alt_rel_m` above home (GUIDED, armed, on the ground).
+        NaN or <= 0 means "the default" (PILOT_TKOFF_ALT)."""
         ...
 
     def land(self) -> CommandResult: ...
