@@ -48,6 +48,10 @@ class FixedRotorMixer(Allocator):
     def mix(self, thrust_n: float, tx: float, ty: float, tz: float):
         """Squared speeds with the priority scheme; returns (w2 list, (kT, kRP, kY))."""
         n, lo, hi = self._idx, self.w2_lo, self.w2_hi
+        ct, cx, cy, cz = self._c_t, self._c_x, self._c_y, self._c_z
+        w2 = [thrust_n * ct[i] + tx * cx[i] + ty * cy[i] + tz * cz[i] for i in n]
+        if min(w2) >= lo and max(w2) <= hi:          # the usual case: nothing saturates
+            return w2, (1.0, 1.0, 1.0)
         rp = [self._c_x[i] * tx + self._c_y[i] * ty for i in n]
         yw = [self._c_z[i] * tz for i in n]
         avail = hi - lo

@@ -76,3 +76,27 @@ def test_parameters_persist_in_state_dir(tmp_path, sitl_factory):
     assert g.last["PARAM_VALUE"].param_value == 750.0
     assert s.stop() == 0
     assert "WPNAV_SPEED 750" in (s.state_dir / "params.parm").read_text()
+
+
+def test_two_instances_side_by_side(tmp_path, sitl_factory):
+    """--instance N: system id 1+N and its own physics port, so vehicles run side by side."""
+    s1, g1 = sitl_factory(speedup=0)
+    s2, g2 = sitl_factory(speedup=0)
+    assert g1.m.target_system == s1.instance + 1
+    assert g2.m.target_system == s2.instance + 1
+    g1.takeoff(3.0)                                # one flies, the other stays on the ground
+    g2.pump(0.5)
+    assert g1.armed() and not g2.armed()
+    assert -g2.pos()[2] < 0.2
+    assert f"9002" not in s2.output() and f"{9002 + 10 * s2.instance}" in s2.output()
+
+
+@pytest.mark.parametrize("speedup", [1, 4])
+def test_speedup_paces_simulated_time(tmp_path, sitl_factory, speedup):
+    s, g = sitl_factory(speedup=speedup)
+    g.pump(0.5)
+    t_sim0, t_wall0 = g.t_sim, time.monotonic()
+    while time.monotonic() - t_wall0 < 3.0:
+        g.pump(0.1)
+    ratio = (g.t_sim - t_sim0) / (time.monotonic() - t_wall0)
+    assert ratio == pytest.approx(speedup, rel=0.15)
