@@ -43,8 +43,9 @@ def main() -> int:
     tmp = Path(tempfile.mkdtemp(prefix="rtf-"))
     prof = tmp / "profile.json"
     py = sys.executable
+    sim_log = open(tmp / "simbridge.log", "w")
     sim = subprocess.Popen([py, "-m", "simbridge.cli", "--airframe", args.airframe,
-                            "--port", str(phys_port)], stderr=subprocess.DEVNULL)
+                            "--port", str(phys_port)], stderr=sim_log)
     autop = subprocess.Popen([py, "-m", "autopilot.cli", "--airframe", args.airframe,
                               "--speedup", "0", "--physics", f"127.0.0.1:{phys_port}",
                               "--mavlink", f"udpout:127.0.0.1:{gcs_port}",
@@ -90,11 +91,18 @@ def main() -> int:
     if prof.exists():
         p = json.loads(prof.read_text())
         per = p["stage_us_per_frame"]
-        total = sum(per.values())
-        print(f"per-stage cost over the whole run ({p['frames']} frames at {p['frame_rate_hz']} Hz, "
-              f"{total:.1f} us/frame = {1e6 / total / p['frame_rate_hz']:.1f}x real time):")
+        wall = p["wall_us_per_frame"]
+        print(f"autopilot loop over the whole run (boot, take-off, hover): {p['frames']} frames at "
+              f"{p['frame_rate_hz']} Hz, {wall:.1f} us wall per frame = "
+              f"{1e6 / wall / p['frame_rate_hz']:.1f}x real time")
+        print("  stage        us/frame  (physics = waiting for simbridge's answer; gcs runs while"
+              " simbridge steps, so it overlaps the wait)")
         for k, v in sorted(per.items(), key=lambda kv: -kv[1]):
-            print(f"  {k:11s} {v:8.1f} us  {100 * v / total:5.1f} %")
+            print(f"  {k:11s} {v:8.1f}")
+    sim_log.close()
+    for line in (tmp / "simbridge.log").read_text().splitlines():
+        if "stopped at" in line:
+            print("  simbridge's own work: " + line.split(", ")[-1])
     return 0
 
 

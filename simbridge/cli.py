@@ -94,7 +94,9 @@ def main(argv=None) -> int:
     finally:
         server.close()
     st = server.stats
-    log(f"stopped at t={sim.time_s:.3f} s: " + ", ".join(f"{k} {v}" for k, v in st.items()))
+    per = server.busy_s / st["stepped"] * 1e6 if st.get("stepped") else 0.0
+    log(f"stopped at t={sim.time_s:.3f} s: " + ", ".join(f"{k} {v}" for k, v in st.items())
+        + f", {per:.1f} us per stepped frame")
     return 0
 
 

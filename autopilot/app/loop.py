@@ -177,6 +177,7 @@ class Autopilot:
         pc = time.perf_counter
         prof = self.prof
         speed = self.opts.speedup
+        self._loop_t0 = pc()
         wall0 = None
         sim0 = 0.0
         gcs_every = max(1, self.frame_rate // 60)    # ~60 Hz of sim time (and of wall time at 1x)
@@ -235,7 +236,9 @@ class Autopilot:
 
     def write_profile(self, path: Path) -> None:
         sim_t = self.commander.time_s
+        wall = time.perf_counter() - getattr(self, "_loop_t0", time.perf_counter())
         data = {"frames": self.frames, "sim_time_s": sim_t, "frame_rate_hz": self.frame_rate,
+                "wall_s": wall, "wall_us_per_frame": wall / self.frames * 1e6 if self.frames else 0,
                 "stage_s": self.prof,
                 "stage_us_per_frame": {k: (v / self.frames * 1e6 if self.frames else math.nan)
                                        for k, v in self.prof.items()}}

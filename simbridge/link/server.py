@@ -38,6 +38,7 @@ class PhysicsServer:
         self.last_frame: int | None = None
         self.last_rx = 0.0
         self.cached: bytes | None = None
+        self.busy_s = 0.0       # wall time spent handling frames (step + sensors + encoding)
         self.stats = {"stepped": 0, "duplicates": 0, "refused": 0, "malformed": 0, "restarts": 0}
         self._stop = False
         self._malformed_logged = -1e9
@@ -105,7 +106,9 @@ class PhysicsServer:
                     select.select([sock], [], [], poll_timeout_s)
                     continue
             data, addr = got
+            t0 = clock()
             reply = self.handle(data)
+            self.busy_s += clock() - t0
             if reply is not None:
                 try:
                     sock.sendto(reply, addr)
