@@ -11,6 +11,8 @@ import time
 import zlib
 from dataclasses import dataclass, field
 
+from autopilot.control.attitude_math import quat_to_euler
+
 from autopilot.mavlink.dialect import mavlink as M
 from sitl.geo import ned_to_geodetic
 
@@ -89,14 +91,7 @@ def _f(v) -> float:
     return float("nan") if v is None else float(v)
 
 
-def euler_from_quat(q) -> tuple[float, float, float]:
-    """(w, x, y, z) rotating FRD into NED -> roll, pitch, yaw (ZYX), radians."""
-    w, x, y, z = q
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    s = 2.0 * (w * y - z * x)
-    pitch = math.asin(1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return roll, pitch, yaw
+euler_from_quat = quat_to_euler      # (w, x, y, z) FRD->NED -> roll, pitch, yaw (ZYX)
 
 
 def yaw_of(status) -> float:
