@@ -350,7 +350,7 @@ class Commander:
         fails = tuple(self.prearm_failures())
         present = {"GYRO", "ACCEL", "MAG", "ABS_PRESSURE", "GPS", "MOTOR_OUTPUTS", "BATTERY", "AHRS",
                    "PREARM_CHECK"}
-        healthy = set()
+        healthy = {"GEOFENCE"}       # no fence breached (ArduPilot sets it when not breached)
         if self.frame is not None:
             healthy |= {"GYRO", "ACCEL", "MOTOR_OUTPUTS", "BATTERY"}
             if self.baro[0] is not None:
