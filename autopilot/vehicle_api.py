@@ -88,6 +88,9 @@ class VehicleStatus:
     prearm_failures: tuple[str, ...] = ()
     target_pos_ned_m: Vec3 | None = None
     airspeed_m_s: float = 0.0
+    mission_seq: int = 0                # current mission item (MISSION_CURRENT.seq)
+    mission_state: int = 1              # MISSION_STATE: 1 NO_MISSION 2 NOT_STARTED 3 ACTIVE 4 PAUSED 5 COMPLETE
+    fence_breached: int = 0             # FENCE_BREACH bitmask-ish: 0 none
     extra: dict = field(default_factory=dict)
 
 
@@ -136,3 +139,16 @@ class VehicleApi(Protocol):
 
     def condition_yaw(self, yaw_rad: float, rate_rad_s: float, relative: bool,
                       direction: int) -> CommandResult: ...
+
+    # -- missions (the plans themselves live in autopilot.mission.store.MissionStore) ---------
+    def mission_set_current(self, seq: int) -> CommandResult:
+        """MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT: continue the mission from `seq`."""
+        ...
+
+    def mission_start(self, first: int, last: int) -> CommandResult:
+        """MAV_CMD_MISSION_START: AUTO from item `first` (0 = from the start)."""
+        ...
+
+    def drain_mission_reached(self) -> list[int]:
+        """Items reached since the last call (each becomes one MISSION_ITEM_REACHED)."""
+        ...
