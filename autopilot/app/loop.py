@@ -26,6 +26,7 @@ from autopilot.app.sensor_frame import StateLineError, parse_state
 from autopilot.commander.commander import Commander
 from autopilot.control.os4_controller import Os4Controller, os4_config_from_params
 from autopilot.estimation.truth import TruthEstimator
+from autopilot.mission.store import MissionStore
 from autopilot.params.store import ParamStore, load_schema
 from autopilot.types import ActuatorCommand, SensorFrame
 from sitl.airframe import Airframe
@@ -72,15 +73,17 @@ class Autopilot:
         self.controller = ctl_cls(airframe, ctl_cfg(self.params))
         self.allocator = ALLOCATORS[airframe.allocator](airframe)
         self._apply_mixer_limits()
-        self.commander = Commander(airframe, self.params, origin, self.estimator.name)
+        self.missions = MissionStore(opts.state_dir)
+        self.commander = Commander(airframe, self.params, origin, self.estimator.name,
+                                   missions=self.missions)
         self.params.on_change(self._param_changed)
         self.gcs = None
         if opts.mavlink_urls:
             from autopilot.mavlink.gcs import GcsService
             self.gcs = GcsService(list(opts.mavlink_urls), opts.sysid, airframe, self.params,
                                   self.commander)
-        for w in self.params.load_warnings:
-            self.commander.say(4, f"Params: {w}")
+        for w in self.params.load_warnings + self.missions.load_warnings:
+            self.commander.say(4, f"Storage: {w}")
         self.frame_rate = int(self.params["SCHED_LOOP_RATE"])
         self.out: ActuatorCommand = self.allocator.idle(0.0, False)
         self.prof = {k: 0.0 for k in STAGES}

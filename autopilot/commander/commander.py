@@ -11,6 +11,7 @@ Modes (ArduCopter numbers and behaviour):
   LAND       descend (LAND_SPEED below LAND_ALT_LOW), hold x/y, disarm on touchdown
   RTL        climb to RTL_ALT, return home at WPNAV_SPEED, loiter RTL_LOIT_TIME, land, disarm
   BRAKE      stop and hold position
+  AUTO       fly the stored mission (commander/mission_exec.py)
 """
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ import math
 import time
 from collections import deque
 
+from autopilot.commander import mission_exec as mx
 from autopilot.commander.land_detector import LandDetector
 from autopilot.commander.prearm import ARMABLE_MODES, POSITION_MODES, prearm_failures
 from autopilot.commander.trajectory import ShaperLimits, TargetShaper
@@ -32,9 +34,10 @@ from sitl.geo import GeoOrigin, geodetic_to_ned, ned_to_geodetic
 G = 9.80665
 SUPPORTED_MODES = {CopterMode.STABILIZE, CopterMode.ALT_HOLD, CopterMode.LOITER,
                    CopterMode.POSHOLD, CopterMode.GUIDED, CopterMode.LAND, CopterMode.RTL,
-                   CopterMode.BRAKE}
+                   CopterMode.BRAKE, CopterMode.AUTO}
 MAV_STATE_BOOT, MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL = 1, 3, 4, 5
 STICK_TIMEOUT_WALL_S = 1.0
+ACCEL_LEAD_S = 0.15           # jerk lead on the acceleration feed-forward (attitude loop lag)
 GUIDED_VEL_TIMEOUT_S = 3.0     # ArduCopter: velocity/accel targets expire after 3 s
 
 
@@ -44,7 +47,7 @@ def _finite(*v) -> bool:
 
 class Commander:
     def __init__(self, airframe: Airframe, params, origin: GeoOrigin, estimator_name: str,
-                 wall_clock=time.monotonic):
+                 wall_clock=time.monotonic, missions=None):
         self.af = airframe
         self.p = params
         self.origin = origin
@@ -85,6 +88,11 @@ class Commander:
         self.link_up = False
         self._last_sp: Setpoint | None = None
         self.arm_count = 0
+        self.mission = mx.MissionRunner()
+        self.missions = missions
+        if missions is not None:
+            self.mission.load(missions.items(0))
+            missions.on_change(self._plan_changed)
 
     # ------------------------------------------------------------------ helpers
     def say(self, severity: int, text: str) -> None:
@@ -168,9 +176,9 @@ class Commander:
         except (ValueError, TypeError, OverflowError):
             return CommandResult(MavResult.DENIED, f"Mode change failed: unknown mode {custom_mode}")
         if m not in SUPPORTED_MODES:
-            why = "no mission (AUTO comes with the mission protocol)" if m == CopterMode.AUTO \
-                else "not implemented"
-            return CommandResult(MavResult.DENIED, f"Mode change to {m.name} failed: {why}")
+            return CommandResult(MavResult.DENIED, f"Mode change to {m.name} failed: not implemented")
+        if m == CopterMode.AUTO and not self.mission.has_mission():
+            return CommandResult(MavResult.DENIED, "Mode change to AUTO failed: no mission")
         if m in POSITION_MODES and not self.est_health.get("position", False):
             return CommandResult(MavResult.DENIED, f"Mode change to {m.name} failed: requires position")
         if m == CopterMode.RTL and self.home is None:
@@ -181,6 +189,8 @@ class Commander:
         return CommandResult.ok()
 
     def _enter_mode(self, m: CopterMode) -> None:
+        if self.mode == CopterMode.AUTO and m != CopterMode.AUTO:
+            self.mission.pause()
         self.mode = m
         self._rtl_phase = ""
         self._speed_xy_override = None
@@ -194,8 +204,13 @@ class Commander:
             self.shaper.set_goal((p[0], p[1], min(p[2], z_rtl)))
         if m == CopterMode.LAND:
             self.land_detector.reset()
-        if m != CopterMode.GUIDED:
+        if m not in (CopterMode.GUIDED, CopterMode.AUTO):
             self._takeoff_alt_ned = None
+        if m == CopterMode.AUTO:
+            if self.mission.state == mx.NOT_STARTED:
+                self.mission.start()
+            else:
+                self.mission.resume()
         self.say(6, f"Mode {m.name}")
 
     def takeoff(self, alt_rel_m: float) -> CommandResult:
@@ -386,6 +401,7 @@ class Commander:
             sensors=SensorHealth(frozenset(present), frozenset(present), frozenset(healthy)),
             prearm_ok=not fails, prearm_failures=fails,
             target_pos_ned_m=tuple(self.shaper.goal) if self.armed else None,
+            mission_seq=self.mission.seq, mission_state=self.mission.state,
             extra={"span_v": span})
 
     # ------------------------------------------------------------------ per step
@@ -448,14 +464,19 @@ class Commander:
             self._takeoff_alt_ned = None
         elif self.landed_state != LandedState.TAKEOFF:
             self.landed_state = LandedState.LANDING if (
-                self.mode == CopterMode.LAND or self._rtl_phase == "land") else LandedState.IN_AIR
+                self.mode == CopterMode.LAND or self._rtl_phase == "land"
+                or self._auto_landing()) else LandedState.IN_AIR
         if self.land_detector.update(self.time_s, est.vel_ned_m_s[2], est.accel_ned_m_s2[2],
                                      self._thrust_frac, descending):
             self.landed = True
             self.landed_state = LandedState.ON_GROUND
             self._landed_since = self.time_s
             self.say(6, "Landed")
-            if self.mode in (CopterMode.LAND, CopterMode.RTL):
+            if self.mode in (CopterMode.LAND, CopterMode.RTL) or self._auto_landing():
+                if self.mode == CopterMode.AUTO:
+                    self.mission.finish_leg()
+                    self.mission.begin_leg(self.time_s, self.origin, self.home_ned, self._pos(),
+                                           self.p["WPNAV_RADIUS"] / 100.0)
                 self._disarm("Disarming: land complete")
 
     def _mode_setpoint(self, dt: float) -> Setpoint:
@@ -517,6 +538,8 @@ class Commander:
             return self._land_setpoint(dt)
         if m == CopterMode.RTL:
             return self._rtl_setpoint(dt)
+        if m == CopterMode.AUTO:
+            return self._auto_setpoint(dt)
         # GUIDED, BRAKE
         if m == CopterMode.GUIDED and self._guided_vel is not None:
             vel, acc, stamp = self._guided_vel
@@ -538,7 +561,7 @@ class Commander:
         self._yaw_sp = wrap_pi(self._yaw_sp + self._guided_yaw_rate * dt)
         pos, vel = self.shaper.step(dt, self._limits())
         return Setpoint(t, SetpointKind.POSITION, pos_ned_m=pos, vel_ned_m_s=vel,
-                        accel_ned_m_s2=self.shaper.acc, yaw_rad=self._yaw_sp,
+                        accel_ned_m_s2=self.shaper.accel_ff(ACCEL_LEAD_S), yaw_rad=self._yaw_sp,
                         yaw_rate_rad_s=self._guided_yaw_rate)
 
     def _land_setpoint(self, dt: float) -> Setpoint:
@@ -560,7 +583,7 @@ class Commander:
             lim = ShaperLimits(self.p["RTL_SPEED"] / 100.0, lim.speed_up, lim.speed_dn,
                                lim.accel_xy, lim.accel_z)
         pos, vel = self.shaper.step(dt, lim)
-        acc = self.shaper.acc
+        acc = self.shaper.accel_ff(ACCEL_LEAD_S)
         if self.shaper.reached(0.3):
             if self._rtl_phase == "climb":
                 self._rtl_phase, self._rtl_phase_t = "return", self.time_s
@@ -573,6 +596,177 @@ class Commander:
                 self.land_detector.reset()
         return Setpoint(self.time_s, SetpointKind.POSITION, pos_ned_m=pos, vel_ned_m_s=vel,
                         accel_ned_m_s2=acc, yaw_rad=self._yaw_sp)
+
+    # ------------------------------------------------------------------ missions
+    def _plan_changed(self, mission_type: int) -> None:
+        if mission_type != 0 or self.missions is None:
+            return
+        was_active = self.mission.state == mx.ACTIVE
+        seq = self.mission.seq
+        self.mission.load(self.missions.items(0))
+        if was_active and self.mission.has_mission():
+            self.mission.start(min(max(seq, 1), len(self.mission.items) - 1))
+        elif self.mode == CopterMode.AUTO:
+            self._enter_mode(CopterMode.LOITER)
+
+    def mission_set_current(self, seq: int) -> CommandResult:
+        try:
+            seq = int(seq)
+        except (TypeError, ValueError, OverflowError):
+            return CommandResult(MavResult.DENIED, "Mission: bad item number")
+        if not self.mission.set_current(seq):
+            return CommandResult(MavResult.DENIED, f"Mission: no item {seq}")
+        if self.mode == CopterMode.AUTO:
+            self.mission.state = mx.ACTIVE
+        return CommandResult.ok()
+
+    def mission_start(self, first: int, last: int) -> CommandResult:
+        if not self.mission.has_mission():
+            return CommandResult(MavResult.DENIED, "Mission: no mission")
+        if not self.est_health.get("position", False):
+            return CommandResult(MavResult.DENIED, "Mission: requires position")
+        try:
+            first = int(first) if first == first else 0
+        except (TypeError, ValueError, OverflowError):
+            first = 0
+        if first < 0 or first >= len(self.mission.items):
+            return CommandResult(MavResult.DENIED, f"Mission: no item {first}")
+        if self.mode != CopterMode.AUTO:
+            self._enter_mode(CopterMode.AUTO)
+        self.mission.start(first)
+        return CommandResult.ok()
+
+    def drain_mission_reached(self) -> list[int]:
+        return self.mission.drain_reached()
+
+    def _auto_landing(self) -> bool:
+        leg = self.mission.leg
+        return self.mode == CopterMode.AUTO and leg is not None and (
+            (leg.command == mx.NAV_LAND and leg.target is None) or
+            (leg.command == mx.NAV_RTL and self._rtl_phase == "land"))
+
+    def _hold_setpoint(self, dt: float) -> Setpoint:
+        pos, vel = self.shaper.step(dt, self._limits())
+        return Setpoint(self.time_s, SetpointKind.POSITION, pos_ned_m=pos, vel_ned_m_s=vel,
+                        accel_ned_m_s2=self.shaper.accel_ff(ACCEL_LEAD_S), yaw_rad=self._yaw_sp)
+
+    def _auto_setpoint(self, dt: float) -> Setpoint:
+        """AUTO: fly the current leg of the mission (see mission_exec.py)."""
+        r = self.mission
+        t = self.time_s
+        if r.state != mx.ACTIVE:
+            return self._hold_setpoint(dt)
+        if r.leg is None:
+            r.begin_leg(t, self.origin, self.home_ned, self._pos(), self.p["WPNAV_RADIUS"] / 100.0)
+            self._apply_mission_side_effects()
+            if r.leg is None:                                   # plan complete: hold here
+                self.say(6, "Mission complete")
+                self._enter_position_hold()
+                return self._hold_setpoint(dt)
+            self._start_leg(r.leg)
+        leg = r.leg
+        p = self._pos()
+        c = leg.command
+        if c == mx.NAV_TAKEOFF:
+            if abs(p[2] - leg.target[2]) < 0.3:
+                self._takeoff_alt_ned = None
+                r.finish_leg()
+            return self._hold_setpoint(dt)
+        if c == mx.NAV_RTL:
+            return self._land_setpoint(dt) if self._rtl_phase == "land" else self._rtl_setpoint(dt)
+        if c == mx.NAV_LAND:
+            if leg.target is not None:                         # first fly over the point
+                if math.hypot(p[0] - leg.target[0], p[1] - leg.target[1]) < 0.5 \
+                        and self.shaper.reached(0.3):
+                    leg.target = None
+                    self.land_detector.reset()
+                return self._hold_setpoint(dt)
+            return self._land_setpoint(dt)
+        if c == mx.NAV_LOITER_TURNS:
+            return self._circle_setpoint(dt, leg)
+        # waypoint / loiter / delay
+        if r.roi is not None:
+            self._face(r.roi)
+        dh = math.hypot(p[0] - leg.target[0], p[1] - leg.target[1])
+        inside = dh <= leg.radius and abs(p[2] - leg.target[2]) <= max(1.0, leg.radius)
+        if leg.hold_s <= 0.0 and c == mx.NAV_WAYPOINT:
+            if inside:
+                r.finish_leg()
+        elif inside and (leg.arrived_t is not None or self.shaper.reached(0.2)
+                         or c in (mx.NAV_DELAY, mx.CONDITION_DELAY)):
+            if leg.arrived_t is None:
+                leg.arrived_t = t
+            elif t - leg.arrived_t >= leg.hold_s:
+                r.finish_leg()
+        return self._hold_setpoint(dt)
+
+    def _start_leg(self, leg) -> None:
+        c = leg.command
+        p = self._pos()
+        if c == mx.NAV_TAKEOFF:
+            if self.landed:
+                self._takeoff_alt_ned = leg.target[2]
+                self.shaper.reset(p)
+            self.shaper.set_goal(leg.target)
+        elif c == mx.NAV_RTL:
+            self._rtl_phase, self._rtl_phase_t = "climb", self.time_s
+            z_rtl = self.home_ned[2] - self.p["RTL_ALT"] / 100.0
+            self.shaper.set_goal((p[0], p[1], min(p[2], z_rtl)))
+        elif c == mx.NAV_LAND:
+            if leg.target is not None:
+                self.shaper.set_goal(leg.target)
+            self.land_detector.reset()
+        elif c == mx.NAV_LOITER_TURNS:
+            ce = leg.target
+            leg.angle0 = math.atan2(p[1] - ce[1], p[0] - ce[0])
+            leg.angle = 0.0
+            self.shaper.set_goal((ce[0] + leg.circle_r * math.cos(leg.angle0),
+                                  ce[1] + leg.circle_r * math.sin(leg.angle0), ce[2]))
+        elif leg.target is not None:
+            if self.mission.roi is None and c == mx.NAV_WAYPOINT and \
+                    math.hypot(leg.target[0] - p[0], leg.target[1] - p[1]) > 3.0:
+                self._face(leg.target)               # WP_YAW_BEHAVIOR 2: face next waypoint
+            self.shaper.set_goal(leg.target)
+
+    def _circle_setpoint(self, dt: float, leg) -> Setpoint:
+        """NAV_LOITER_TURNS: reach the circle, then move the reference around it."""
+        ce, rad = leg.target, leg.circle_r
+        if leg.arrived_t is None:
+            if self.shaper.reached(0.3):
+                leg.arrived_t = self.time_s
+            return self._hold_setpoint(dt)
+        v = min(self._limits().speed_xy, math.sqrt(self.p["WPNAV_ACCEL"] / 100.0 * rad))
+        w = v / rad
+        leg.angle += w * dt
+        a = leg.angle0 + leg.angle
+        pos = (ce[0] + rad * math.cos(a), ce[1] + rad * math.sin(a), ce[2])
+        vel = (-rad * w * math.sin(a), rad * w * math.cos(a), 0.0)
+        acc = (-rad * w * w * math.cos(a), -rad * w * w * math.sin(a), 0.0)
+        self._yaw_sp = wrap_pi(a + math.pi / 2)
+        self.shaper.reset(pos, vel)
+        if leg.angle >= 2 * math.pi * leg.turns:
+            self.shaper.reset(pos)
+            self.mission.finish_leg()
+        return Setpoint(self.time_s, SetpointKind.POSITION, pos_ned_m=pos, vel_ned_m_s=vel,
+                        accel_ned_m_s2=acc, yaw_rad=self._yaw_sp, yaw_rate_rad_s=w)
+
+    def _face(self, target) -> None:
+        p = self._pos()
+        if math.hypot(target[0] - p[0], target[1] - p[1]) > 1.0:
+            self._yaw_sp = math.atan2(target[1] - p[1], target[0] - p[0])
+
+    def _apply_mission_side_effects(self) -> None:
+        r = self.mission
+        if r.speed is not None:
+            self._speed_xy_override = r.speed
+            r.speed = None
+        if r.home_request is not None:
+            req, r.home_request = r.home_request, None
+            self.set_home(None if req == "here" else req)
+        if r.yaw_cmd is not None:
+            yaw, rel, direction = r.yaw_cmd
+            r.yaw_cmd = None
+            self._yaw_sp = wrap_pi(self._yaw_sp + direction * yaw) if rel else wrap_pi(yaw)
 
     def note_output(self, pwm, rotor, throttle_pct) -> None:
         self.last_pwm, self.last_rotor, self.throttle_pct = pwm, rotor, throttle_pct

@@ -34,12 +34,14 @@ class TargetShaper:
         self.pos = [0.0, 0.0, 0.0]
         self.vel = [0.0, 0.0, 0.0]
         self.acc = (0.0, 0.0, 0.0)     # acceleration of the last step (feed-forward)
+        self.jerk = (0.0, 0.0, 0.0)
         self.goal = [0.0, 0.0, 0.0]
 
     def reset(self, pos, vel=(0.0, 0.0, 0.0)) -> None:
         self.pos = [float(v) for v in pos]
         self.vel = [float(v) for v in vel]
         self.acc = (0.0, 0.0, 0.0)
+        self.jerk = (0.0, 0.0, 0.0)
         self.goal = list(self.pos)
 
     def set_goal(self, goal) -> None:
@@ -48,6 +50,11 @@ class TargetShaper:
     def reached(self, tol: float = 0.05) -> bool:
         return (math.dist(self.pos, self.goal) < tol
                 and abs(self.vel[0]) + abs(self.vel[1]) + abs(self.vel[2]) < 0.05)
+
+    def accel_ff(self, lead_s: float) -> tuple[float, float, float]:
+        """Acceleration feed-forward with a jerk lead that covers the attitude loop's lag."""
+        a, j = self.acc, self.jerk
+        return (a[0] + lead_s * j[0], a[1] + lead_s * j[1], a[2] + lead_s * j[2])
 
     def step(self, dt: float, lim: ShaperLimits):
         """Advance by dt; returns (pos, vel) of the reference (self.acc holds the accel)."""
@@ -79,6 +86,7 @@ class TargetShaper:
         az = max(-lim.accel_z, min(lim.accel_z, az))
         jz = lim.jerk_z * dt
         az = max(az0 - jz, min(az0 + jz, az))
+        self.jerk = ((ax - ax0) / dt, (ay - ay0) / dt, (az - az0) / dt)
         self.acc = (ax, ay, az)
         for i, a in enumerate(self.acc):
             self.vel[i] += a * dt

@@ -148,7 +148,7 @@ def test_drag_feed_forward_of_eq7_arrives_without_offset():
     c.set_guided_target((50.0, 0.0, z), None, None, None, None)
     speeds = []
     f = L.run_for(20.0, lambda f, _: speeds.append(f.vel_ned_m_s[0]))
-    assert max(speeds) == pytest.approx(c.p["WPNAV_SPEED"] / 100.0, rel=0.06)   # measured 4.6 %
+    assert max(speeds) == pytest.approx(c.p["WPNAV_SPEED"] / 100.0, rel=0.02)
     assert math.dist(f.pos_ned_m, (50.0, 0.0, z)) < 0.05
 
 
