@@ -7,6 +7,7 @@ Start it by hand next to a `simbridge` (or any ArduPilot-JSON physics) with e.g.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -72,7 +73,14 @@ def main(argv=None) -> int:
         print(f"autopilot: cannot start: {exc}", file=sys.stderr)
         return 2
     install_signal_handlers(ap)
-    return ap.run()
+    code = ap.run()
+    if ap.reboot:
+        # PREFLIGHT_REBOOT_SHUTDOWN: a fresh process (same pid, so `sitl` keeps watching it);
+        # simbridge keeps simulating and takes frame 0 as "autopilot restarted"
+        print("autopilot: rebooting", file=sys.stderr, flush=True)
+        os.execv(sys.executable, [sys.executable, "-m", "autopilot.cli",
+                                  *(argv if argv is not None else sys.argv[1:])])
+    return code
 
 
 if __name__ == "__main__":

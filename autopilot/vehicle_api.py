@@ -140,6 +140,15 @@ class VehicleApi(Protocol):
     def condition_yaw(self, yaw_rad: float, rate_rad_s: float, relative: bool,
                       direction: int) -> CommandResult: ...
 
+    def set_attitude_target(self, q_ned_frd, thrust: float | None) -> CommandResult:
+        """SET_ATTITUDE_TARGET in GUIDED: attitude (w, x, y, z) and ArduCopter's thrust (0.5 =
+        hold height, climb rate otherwise)."""
+        ...
+
+    def terminate_flight(self) -> CommandResult:
+        """DO_FLIGHTTERMINATION: stop the motors at once."""
+        ...
+
     # -- missions (the plans themselves live in autopilot.mission.store.MissionStore) ---------
     def mission_set_current(self, seq: int) -> CommandResult:
         """MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT: continue the mission from `seq`."""

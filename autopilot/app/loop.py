@@ -81,13 +81,16 @@ class Autopilot:
         if opts.mavlink_urls:
             from autopilot.mavlink.gcs import GcsService
             self.gcs = GcsService(list(opts.mavlink_urls), opts.sysid, airframe, self.params,
-                                  self.commander)
+                                  self.commander, missions=self.missions,
+                                  state_dir=opts.state_dir)
+            self.commander.gcs_heartbeat_wall = self.gcs.last_gcs_heartbeat_wall
         for w in self.params.load_warnings + self.missions.load_warnings:
             self.commander.say(4, f"Storage: {w}")
         self.frame_rate = int(self.params["SCHED_LOOP_RATE"])
         self.out: ActuatorCommand = self.allocator.idle(0.0, False)
         self.prof = {k: 0.0 for k in STAGES}
         self.frames = 0
+        self.reboot = False
         self._gcs_dt = 0.0
         self._stop = False
         self._events = None
@@ -213,6 +216,10 @@ class Autopilot:
                 self.frames += 1
                 te = pc()
                 if self.opts.exit_after_s is not None and frame.time_s >= self.opts.exit_after_s:
+                    break
+                if self.commander.reboot_requested:
+                    self._service_gcs()            # flush the ACK and the STATUSTEXT
+                    self.reboot = True
                     break
                 if speed > 0:
                     if wall0 is None:

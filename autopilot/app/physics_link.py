@@ -33,7 +33,7 @@ class PhysicsLink:
         self.sock.setblocking(False)
         self.spin_s = spin_s
         self.resend_s = resend_s
-        self.frame_count = 0
+        self.frame_count = -1          # the first frame sent is 0: "a (re)started autopilot"
         self.refused = 0
         self.resends = 0
 

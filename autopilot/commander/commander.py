@@ -19,7 +19,9 @@ import math
 import time
 from collections import deque
 
+from autopilot.commander import geofence as gf
 from autopilot.commander import mission_exec as mx
+from autopilot.commander.failsafe import BRAKE_LAND, LAND, RTL, TERMINATE, FailsafeState
 from autopilot.commander.land_detector import LandDetector
 from autopilot.commander.prearm import ARMABLE_MODES, POSITION_MODES, prearm_failures
 from autopilot.commander.trajectory import ShaperLimits, TargetShaper
@@ -38,7 +40,6 @@ SUPPORTED_MODES = {CopterMode.STABILIZE, CopterMode.ALT_HOLD, CopterMode.LOITER,
 MAV_STATE_BOOT, MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL = 1, 3, 4, 5
 STICK_TIMEOUT_WALL_S = 1.0
 ACCEL_LEAD_S = 0.15           # jerk lead on the acceleration feed-forward (attitude loop lag)
-GUIDED_VEL_TIMEOUT_S = 3.0     # ArduCopter: velocity/accel targets expire after 3 s
 
 
 def _finite(*v) -> bool:
@@ -90,9 +91,17 @@ class Commander:
         self.arm_count = 0
         self.mission = mx.MissionRunner()
         self.missions = missions
+        self.fence = gf.FenceShapes()
         if missions is not None:
             self.mission.load(missions.items(0))
+            self.fence = gf.build_fence(missions.items(1), origin)
             missions.on_change(self._plan_changed)
+        self.fs = FailsafeState()
+        self.reboot_requested = False
+        self.gcs_heartbeat_wall = lambda: None     # set by the loop: GcsService's last GCS beat
+        self._guided_att: tuple | None = None       # (q, climb m/s, wall stamp) attitude target
+        self._target_wall = -1e9                    # wall time of the last streamed target
+        self._fs_check_t = 0.0
 
     # ------------------------------------------------------------------ helpers
     def say(self, severity: int, text: str) -> None:
@@ -199,7 +208,7 @@ class Commander:
         self._enter_position_hold()
         if m == CopterMode.RTL:
             self._rtl_phase, self._rtl_phase_t = "climb", self.time_s
-            z_rtl = self.home_ned[2] - self.p["RTL_ALT"] / 100.0
+            z_rtl = self._rtl_z()
             p = self._pos()
             self.shaper.set_goal((p[0], p[1], min(p[2], z_rtl)))
         if m == CopterMode.LAND:
@@ -279,6 +288,7 @@ class Commander:
             return CommandResult(MavResult.DENIED, "Target ignored: bad yaw")
         if not self.armed or (self.landed and self._takeoff_alt_ned is None):
             return CommandResult(MavResult.DENIED, "Target ignored: vehicle is not flying")
+        self._guided_att = None
         if pos_ned_m is not None:
             if math.dist(pos_ned_m, self._pos()) > 50_000:
                 return CommandResult(MavResult.DENIED, "Target ignored: out of range")
@@ -289,7 +299,8 @@ class Commander:
                 self._guided_vel = None
                 self.shaper.reset(pos_ned_m, vel_ned_m_s or (0.0, 0.0, 0.0))
         elif vel_ned_m_s is not None or accel_ned_m_s2 is not None:
-            self._guided_vel = (vel_ned_m_s or (0.0, 0.0, 0.0), accel_ned_m_s2, self.time_s)
+            self._guided_vel = (vel_ned_m_s or (0.0, 0.0, 0.0), accel_ned_m_s2, self.wall())
+            self._guided_att = None
         if yaw_rad is not None:
             self._yaw_sp = wrap_pi(yaw_rad)
             self._guided_yaw_rate = 0.0
@@ -365,7 +376,9 @@ class Commander:
         fails = tuple(self.prearm_failures())
         present = {"GYRO", "ACCEL", "MAG", "ABS_PRESSURE", "GPS", "MOTOR_OUTPUTS", "BATTERY", "AHRS",
                    "PREARM_CHECK"}
-        healthy = {"GEOFENCE"}       # no fence breached (ArduPilot sets it when not breached)
+        if int(self._opt("FENCE_ENABLE", 0)):
+            present.add("GEOFENCE")
+        healthy = set() if self.fs.fence_breach else {"GEOFENCE"}   # ArduPilot: set unless breached
         if self.frame is not None:
             healthy |= {"GYRO", "ACCEL", "MOTOR_OUTPUTS", "BATTERY"}
             if self.baro[0] is not None:
@@ -401,7 +414,9 @@ class Commander:
             sensors=SensorHealth(frozenset(present), frozenset(present), frozenset(healthy)),
             prearm_ok=not fails, prearm_failures=fails,
             target_pos_ned_m=tuple(self.shaper.goal) if self.armed else None,
-            mission_seq=self.mission.seq, mission_state=self.mission.state,
+            mission_seq=min(self.mission.seq, max(0, len(self.mission.items) - 1)),
+            mission_state=self.mission.state,
+            fence_breached=self.fs.fence_breach,
             extra={"span_v": span})
 
     # ------------------------------------------------------------------ per step
@@ -422,6 +437,9 @@ class Commander:
         self._thrust_frac = thrust_n / weight if weight > 0 else 0.0
         if self.home is None and est_health.get("position") and est.valid_position:
             self._set_home_here()          # ArduPilot: home at the first position fix ...
+        if self.time_s - self._fs_check_t >= 0.1:         # failsafes and fence at 10 Hz
+            self._fs_check_t = self.time_s
+            self._check_failsafes()
         if not self.armed:
             self.landed_state = LandedState.ON_GROUND
             return Setpoint(frame.time_s, SetpointKind.IDLE)
@@ -541,10 +559,22 @@ class Commander:
         if m == CopterMode.AUTO:
             return self._auto_setpoint(dt)
         # GUIDED, BRAKE
+        if m == CopterMode.GUIDED and self._guided_att is not None:
+            q, climb, stamp = self._guided_att
+            if self.wall() - stamp > self._guid_timeout():
+                self.say(4, "Guided: attitude target stream lost, holding position")
+                self._guided_att = None
+                self._enter_position_hold()
+            else:
+                roll, pitch, yaw = quat_to_euler(q)
+                self._hold_z -= climb * dt
+                return Setpoint(t, SetpointKind.ATTITUDE_ALT, pos_ned_m=(0.0, 0.0, self._hold_z),
+                                vel_ned_m_s=(0.0, 0.0, -climb), roll_rad=roll, pitch_rad=pitch,
+                                yaw_rad=yaw)
         if m == CopterMode.GUIDED and self._guided_vel is not None:
             vel, acc, stamp = self._guided_vel
-            if t - stamp > GUIDED_VEL_TIMEOUT_S:
-                self.say(4, "Guided: velocity target timed out, holding")
+            if self.wall() - stamp > self._guid_timeout():
+                self.say(4, "Guided: velocity target stream lost, holding position")
                 self._enter_position_hold()
             else:
                 p = self._pos()
@@ -597,8 +627,132 @@ class Commander:
         return Setpoint(self.time_s, SetpointKind.POSITION, pos_ned_m=pos, vel_ned_m_s=vel,
                         accel_ned_m_s2=acc, yaw_rad=self._yaw_sp)
 
+    # ------------------------------------------------------------------ failsafes
+    def _opt(self, name: str, default: float) -> float:
+        return self.p[name] if name in self.p else default
+
+    def _guid_timeout(self) -> float:
+        return self._opt("GUID_TIMEOUT", 3.0)
+
+    def _rtl_z(self) -> float:
+        """NED z RTL climbs to: RTL_ALT above home, kept under an enabled altitude fence
+        (ArduPilot constrains RTL_ALT the same way)."""
+        alt = self.p["RTL_ALT"] / 100.0
+        if int(self._opt("FENCE_ENABLE", 0)) and int(self._opt("FENCE_TYPE", 7)) & 1:
+            alt = min(alt, self._opt("FENCE_ALT_MAX", 100.0) - 2 * self._opt("FENCE_MARGIN", 2.0))
+        return self.home_ned[2] - max(alt, 1.0)
+
+    def _flying(self) -> bool:
+        return self.armed and not self.landed
+
+    def _check_failsafes(self) -> None:
+        """GCS loss, battery and geofence (commander/failsafe.py decides, this acts)."""
+        action, msg = self.fs.gcs_check(int(self._opt("FS_GCS_ENABLE", 0)),
+                                        self._opt("FS_GCS_TIMEOUT", 5.0),
+                                        self.gcs_heartbeat_wall(), self.wall(), self._flying())
+        if msg:
+            self.say(2 if action else 4, msg)
+        if action:
+            self._failsafe(action, "GCS")
+        if self.frame is not None and int(self.p["BATT_MONITOR"]) != 0:
+            cap = self.p["BATT_CAPACITY"]
+            level = self.fs.battery_check(
+                self.time_s, self.frame.battery_voltage_v, cap - self._consumed_mah,
+                self.p["BATT_LOW_VOLT"], self.p["BATT_CRT_VOLT"], self._opt("BATT_LOW_MAH", 0),
+                self._opt("BATT_CRT_MAH", 0))
+            if level:
+                name = "critical" if level == 2 else "low"
+                act = int(self._opt("BATT_FS_CRT_ACT" if level == 2 else "BATT_FS_LOW_ACT", 0))
+                self.say(2, f"Battery {name}: {self.frame.battery_voltage_v:.2f} V, "
+                            f"{max(0.0, cap - self._consumed_mah):.0f} mAh left")
+                if self._flying():
+                    from autopilot.commander.failsafe import batt_action
+                    self._failsafe(batt_action(act), f"Battery {name}")
+        self._check_fence()
+
+    def _check_fence(self) -> None:
+        if not int(self._opt("FENCE_ENABLE", 0)) or self.est is None or not self.armed:
+            self.fs.fence_breach = 0
+            self.fs.fence_latched = False
+            return
+        breach = gf.check(self._pos(), self.home_ned, self.fence, int(self._opt("FENCE_TYPE", 7)),
+                          self._opt("FENCE_ALT_MAX", 100.0), self._opt("FENCE_ALT_MIN", -10.0),
+                          self._opt("FENCE_RADIUS", 300.0), self._opt("FENCE_MARGIN", 2.0))
+        if breach and not self.fs.fence_breach:
+            self.fs.fence_breach_count += 1
+            self.fs.fence_breach_time_s = self.time_s
+            kind = {gf.BREACH_MAXALT: "max altitude", gf.BREACH_MINALT: "min altitude",
+                    gf.BREACH_BOUNDARY: "boundary"}[breach]
+            self.say(2, f"Fence breach: {kind}")
+            if not self.fs.fence_latched and self._flying():
+                from autopilot.commander.failsafe import fence_action
+                self.fs.fence_latched = True
+                self._failsafe(fence_action(int(self._opt("FENCE_ACTION", 1))), "Fence")
+        elif not breach and self.fs.fence_breach:
+            self.say(6, "Fence breach cleared")
+            self.fs.fence_latched = False
+        self.fs.fence_breach = breach
+
+    def _failsafe(self, action: str, source: str) -> None:
+        if action == TERMINATE:
+            self.terminate_flight()
+            return
+        if action == RTL and self.home is not None and self.est_health.get("position", False):
+            if self.mode != CopterMode.RTL:
+                self._enter_mode(CopterMode.RTL)
+                self.say(2, f"{source} failsafe: RTL")
+            return
+        if action in (RTL, LAND, BRAKE_LAND):
+            if self.mode != CopterMode.LAND:
+                self._enter_mode(CopterMode.LAND)
+                self.say(2, f"{source} failsafe: LAND")
+
+    def request_reboot(self) -> None:
+        """PREFLIGHT_REBOOT_SHUTDOWN: the loop restarts the autopilot process after the ACK."""
+        self.reboot_requested = True
+
+    def terminate_flight(self) -> CommandResult:
+        """DO_FLIGHTTERMINATION: motors off now, whatever the state (the vehicle falls)."""
+        if self.armed:
+            self.armed = False
+            self._takeoff_alt_ned = None
+            self.landed_state = LandedState.UNDEFINED
+            self.landed = False
+            self.say(0, "Flight terminated: motors stopped")
+        return CommandResult.ok()
+
+    def set_attitude_target(self, q_ned_frd, thrust: float | None) -> CommandResult:
+        """SET_ATTITUDE_TARGET in GUIDED (ArduCopter default: thrust is a climb rate,
+        0.5 = hold height, 0/1 = full descent/climb at PILOT_SPEED_DN/UP)."""
+        if self.mode != CopterMode.GUIDED:
+            return CommandResult(MavResult.DENIED, "Attitude target ignored: not in GUIDED")
+        if q_ned_frd is None or len(q_ned_frd) != 4 or not _finite(*q_ned_frd):
+            return CommandResult(MavResult.DENIED, "Attitude target ignored: bad quaternion")
+        n = math.sqrt(sum(v * v for v in q_ned_frd))
+        if not 0.5 < n < 1.5:
+            return CommandResult(MavResult.DENIED, "Attitude target ignored: quaternion not unit")
+        q = tuple(v / n for v in q_ned_frd)
+        thr = 0.5 if thrust is None or not _finite(thrust) else max(0.0, min(1.0, thrust))
+        if not self.armed or (self.landed and thr <= 0.5):
+            return CommandResult(MavResult.DENIED, "Attitude target ignored: vehicle is not flying")
+        climb = (thr - 0.5) * 2.0 * (self.p["PILOT_SPEED_UP"] if thr > 0.5
+                                      else self.p["PILOT_SPEED_DN"]) / 100.0
+        roll, pitch, _ = quat_to_euler(q)
+        lim = math.radians(self.p["ANGLE_MAX"] / 100.0)
+        if abs(roll) > lim + 1e-6 or abs(pitch) > lim + 1e-6:
+            self.say(4, "Attitude target limited to ANGLE_MAX")
+        if self._guided_att is None:
+            self._hold_z = self._pos()[2]
+        self._guided_att = (q, climb, self.wall())
+        self._guided_vel = None
+        return CommandResult.ok()
+
     # ------------------------------------------------------------------ missions
     def _plan_changed(self, mission_type: int) -> None:
+        if mission_type == 1 and self.missions is not None:
+            self.fence = gf.build_fence(self.missions.items(1), self.origin)
+            for w in self.fence.warnings:
+                self.say(4, f"Fence: {w}")
         if mission_type != 0 or self.missions is None:
             return
         was_active = self.mission.state == mx.ACTIVE
@@ -710,7 +864,7 @@ class Commander:
             self.shaper.set_goal(leg.target)
         elif c == mx.NAV_RTL:
             self._rtl_phase, self._rtl_phase_t = "climb", self.time_s
-            z_rtl = self.home_ned[2] - self.p["RTL_ALT"] / 100.0
+            z_rtl = self._rtl_z()
             self.shaper.set_goal((p[0], p[1], min(p[2], z_rtl)))
         elif c == mx.NAV_LAND:
             if leg.target is not None:

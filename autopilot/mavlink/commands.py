@@ -89,7 +89,8 @@ class CommandDispatcher:
         M.MAV_CMD_COMPONENT_ARM_DISARM, M.MAV_CMD_NAV_TAKEOFF, M.MAV_CMD_NAV_LAND,
         M.MAV_CMD_NAV_RETURN_TO_LAUNCH, M.MAV_CMD_DO_SET_MODE, M.MAV_CMD_NAV_LOITER_UNLIM,
         M.MAV_CMD_DO_REPOSITION, M.MAV_CMD_DO_SET_HOME, M.MAV_CMD_CONDITION_YAW,
-        M.MAV_CMD_DO_CHANGE_SPEED, M.MAV_CMD_MISSION_START))
+        M.MAV_CMD_DO_CHANGE_SPEED, M.MAV_CMD_MISSION_START, M.MAV_CMD_DO_FLIGHTTERMINATION,
+        M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN))
 
     def __init__(self, vehicle, ctx):
         self.vehicle = vehicle
@@ -105,8 +106,8 @@ class CommandDispatcher:
                 lambda c, s, ln: _from_result(self.vehicle.return_to_launch()),
             M.MAV_CMD_NAV_LOITER_UNLIM:
                 lambda c, s, ln: _from_result(self.vehicle.set_mode(int(CopterMode.LOITER))),
-            M.MAV_CMD_MISSION_START:
-                lambda c, s, ln: Outcome(MavResult.DENIED, "Mission: no mission loaded"),
+            M.MAV_CMD_MISSION_START: self._mission_command,
+            M.MAV_CMD_DO_SET_MISSION_CURRENT: self._mission_command,
             M.MAV_CMD_DO_REPOSITION: self._reposition,
             M.MAV_CMD_DO_CHANGE_SPEED: self._change_speed,
             M.MAV_CMD_CONDITION_YAW: self._condition_yaw,
@@ -119,6 +120,8 @@ class CommandDispatcher:
             M.MAV_CMD_GET_MESSAGE_INTERVAL: self._get_message_interval,
             M.MAV_CMD_RUN_PREARM_CHECKS: self._run_prearm_checks,
             M.MAV_CMD_PREFLIGHT_STORAGE: self._preflight_storage,
+            M.MAV_CMD_DO_FLIGHTTERMINATION: self._flight_termination,
+            M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: self._reboot,
         }
 
     # -- entry -------------------------------------------------------------------------------
@@ -191,7 +194,9 @@ class CommandDispatcher:
         if frame not in frames.GLOBAL_FRAMES:
             return Outcome(_UNSUPPORTED_FRAME, f"Reposition: unsupported frame {frame}")
         pos = frames.global_to_ned(status, lat, lon, p[6], frame)
-        yaw = None if not _finite(p[3]) else math.radians(p[3])
+        # p4 yaw: radians, as MAVSDK and QGroundControl (PX4 plugin) send it, although
+        # common.xml lists degrees; NaN = keep the current yaw behaviour
+        yaw = None if not _finite(p[3]) else float(p[3])
         flags = int(p[1]) if _finite(p[1]) else 0
         change_mode = bool(flags & M.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE)
         return _from_result(self.vehicle.reposition(pos, yaw, change_mode))
@@ -296,7 +301,34 @@ class CommandDispatcher:
             self.ctx.statustext(SEV_CRITICAL if status.prearm_failures else SEV_INFO, t)
         return out
 
+    def _mission_command(self, c: Cmd, status, link) -> Outcome:
+        """MISSION_START / DO_SET_MISSION_CURRENT: autopilot/mavlink/mission.py."""
+        r, msgs = self.ctx.mission_protocol.command(c.command, c.p, status)
+        out = _from_result(r)
+        out.send, out.broadcast = msgs, True          # MISSION_CURRENT to every link
+        return out
+
+    def _flight_termination(self, c: Cmd, status, link) -> Outcome:
+        if not _finite(c.p[0]) or c.p[0] <= 0.5:
+            return Outcome(MavResult.ACCEPTED)          # p1 < 0.5: "no termination" (spec)
+        return _from_result(self.vehicle.terminate_flight(), SEV_CRITICAL)
+
+    def _reboot(self, c: Cmd, status, link) -> Outcome:
+        """p1 = 1: restart the autopilot (the simulation keeps running); 0: nothing."""
+        p1 = c.p[0]
+        if not _finite(p1) or int(p1) == 0:
+            return Outcome(MavResult.ACCEPTED)
+        if int(p1) != 1:
+            return Outcome(MavResult.UNSUPPORTED, "Reboot: only p1 = 1 (reboot) is supported")
+        if status.armed:
+            return Outcome(MavResult.DENIED, "Reboot: disarm first")
+        request = getattr(self.vehicle, "request_reboot", None)
+        if request is None:
+            return Outcome(MavResult.UNSUPPORTED, "Reboot not available")
+        request()
+        return Outcome(MavResult.ACCEPTED, "Rebooting autopilot", SEV_INFO)
+
     def _preflight_storage(self, c: Cmd, status, link) -> Outcome:
-        if _finite(c.p[0]) and c.p[0] == 1:
-            return Outcome(MavResult.ACCEPTED)            # the store persists every write already
-        return Outcome(MavResult.UNSUPPORTED)
+        # p1: 0 reload params.parm, 1 save, 2 reset to defaults (ParamService.storage_command)
+        result, reason = self.ctx.params.storage_command(c.p[0])
+        return Outcome(result, reason)

@@ -12,23 +12,25 @@ from __future__ import annotations
 
 import time
 
-from autopilot.mavlink import ftp, mission_min
+from autopilot.mavlink import signing
 from autopilot.mavlink.commands import (SEV_WARNING, CommandDispatcher, Outcome, cmd_from_int,
                                         cmd_from_long)
 from autopilot.mavlink.dialect import mavlink as M
 from autopilot.mavlink.frames import FrameError, global_target, local_target
 from autopilot.mavlink.links import open_links
+from autopilot.mavlink.mission import MissionService
 from autopilot.mavlink.params import ParamService
 from autopilot.mavlink.streams import LinkStreams
 from autopilot.mavlink.telemetry import BUILDERS, Identity, heartbeat, statustext_chunks
+from autopilot.mission.store import MissionStore
 
-_MISSION_TYPES = frozenset(("MISSION_REQUEST_LIST", "MISSION_REQUEST_INT", "MISSION_REQUEST",
-                            "MISSION_COUNT", "MISSION_CLEAR_ALL", "MISSION_ACK"))
+_MISSION_TYPES = MissionService.MESSAGE_TYPES
 
 
 class GcsService:
     def __init__(self, urls: list[str], sysid: int, airframe, params, vehicle,
-                 wall_clock=time.monotonic, unix_clock=time.time):
+                 wall_clock=time.monotonic, unix_clock=time.time,
+                 missions: MissionStore | None = None, state_dir=None):
         if not 1 <= int(sysid) <= 254:
             raise ValueError(f"sysid {sysid} must be 1..254")
         self.sysid = int(sysid)
@@ -62,10 +64,21 @@ class GcsService:
             "SET_POSITION_TARGET_LOCAL_NED": self._on_target,
             "SET_POSITION_TARGET_GLOBAL_INT": self._on_target,
             "MANUAL_CONTROL": self._on_manual_control,
+            "SETUP_SIGNING": self._on_setup_signing,
+            "SET_ATTITUDE_TARGET": self._on_attitude_target,
             "SYSTEM_TIME": self._on_system_time,
             "TIMESYNC": self._on_timesync,
             "PING": self._on_ping,
         }
+        self.signing_store = signing.SigningStore(state_dir)
+        for i, ln in enumerate(self.links):          # keys set earlier survive a restart
+            key = self.signing_store.get(ln.url)
+            if key is not None:
+                ln.set_signing(key, signing.now_timestamp(), i)
+        self._signing_check_wall = 0.0
+        self.missions = missions if missions is not None else MissionStore()
+        self.mission_protocol = MissionService(self.missions, self)
+        self.ident.missions = self.mission_protocol      # MISSION_CURRENT builder
         for t in _MISSION_TYPES:
             self._handlers[t] = self._on_mission
 
@@ -88,6 +101,14 @@ class GcsService:
                         h(ln, m, status, now)
                     except Exception as exc:
                         self._fail(exc, m)
+        if now - self._signing_check_wall > 1.0:
+            self._signing_check_wall = now
+            for ln in self.links:
+                signing.keep_timestamp_current(ln.mav)
+        try:
+            self.mission_protocol.service(status, now)
+        except Exception as exc:
+            self._fail(exc, None)
         try:
             self._send_due(status, now)
         except Exception as exc:
@@ -206,13 +227,21 @@ class GcsService:
             self.params.handle_set(ln, m)
 
     def _on_ftp(self, ln, m, status, now) -> None:
-        reply = ftp.reply_for(m, self.sysid)
-        if reply is not None:
-            ln.send(reply)
+        self.params.on_ftp(ln, m)
 
     def _on_mission(self, ln, m, status, now) -> None:
-        for reply in mission_min.handle(m, status, self.sysid):
-            ln.send(reply)
+        self.mission_protocol.handle(ln, m, status, now)
+
+    def dispatch(self, ln, msgs, status, now) -> None:
+        """Handle messages polled outside service() (mission transfer bursts)."""
+        for m in msgs:
+            h = self._handlers.get(m.get_type())
+            if h is None or (m.get_srcSystem() == self.sysid and m.get_srcComponent() == 1):
+                continue
+            try:
+                h(ln, m, status, now)
+            except Exception as exc:
+                self._fail(exc, m)
 
     def _on_target(self, ln, m, status, now) -> None:
         if not self._for_us(m):
@@ -228,6 +257,37 @@ class GcsService:
         if pos is None and vel is None and acc is None and yaw is None and yaw_rate is None:
             return
         self.vehicle.set_guided_target(pos, vel, acc, yaw, yaw_rate)
+
+    def _on_attitude_target(self, ln, m, status, now) -> None:
+        """SET_ATTITUDE_TARGET: attitude + ArduCopter thrust (climb-rate meaning) in GUIDED.
+        type_mask 128 (attitude ignored, body rates only) is not supported: ignored."""
+        if not self._for_us(m):
+            return
+        mask = int(m.type_mask)
+        if mask & 128:
+            self.rejected_targets += 1
+            return
+        thrust = None if mask & 64 else float(m.thrust)
+        r = self.vehicle.set_attitude_target(tuple(float(v) for v in m.q), thrust)
+        if r.result != 0:
+            self.rejected_targets += 1
+
+    def _on_setup_signing(self, ln, m, status, now) -> None:
+        """SETUP_SIGNING on this link: enable (key, timestamp) or disable (all zero)."""
+        if m.target_system != self.sysid:
+            return
+        key = bytes(bytearray(m.secret_key))
+        if len(key) != 32:
+            return
+        link_id = self.links.index(ln)
+        if not any(key) and m.initial_timestamp == 0:
+            ln.set_signing(None, 0, link_id)
+            self.signing_store.set(ln.url, None)
+            self.statustext(M.MAV_SEVERITY_INFO, f"Signing disabled on link {link_id}", ln)
+            return
+        ln.set_signing(key, max(int(m.initial_timestamp), signing.now_timestamp()), link_id)
+        self.signing_store.set(ln.url, key)
+        self.statustext(M.MAV_SEVERITY_INFO, f"Signing enabled on link {link_id}", ln)
 
     def _on_manual_control(self, ln, m, status, now) -> None:
         if m.target != self.sysid:

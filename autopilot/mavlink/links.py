@@ -16,6 +16,7 @@ import socket
 import time
 from typing import Callable
 
+from autopilot.mavlink import signing
 from autopilot.mavlink.dialect import mavlink
 
 PEER_TIMEOUT_S = 30.0          # udpin: forget a peer silent for this long (wall clock)
@@ -70,6 +71,15 @@ class Link:
         self.tx_errors = 0
         self.last_gcs_heartbeat_wall: float | None = None
         self.streams = None            # a streams.LinkStreams, attached by GcsService
+        self.signing_key: bytes | None = None
+
+    # -- signing (autopilot/mavlink/signing.py) ------------------------------------------------
+    def set_signing(self, key: bytes | None, timestamp: int, link_id: int) -> None:
+        """Sign outgoing and require signed incoming packets with `key` (None: off)."""
+        self.signing_key = key
+        signing.configure_encoder(self.mav, key, timestamp, link_id)
+        for parser in getattr(self, "_parsers", {}).values():
+            signing.configure_parser(parser, key, timestamp)
 
     # -- sending ---------------------------------------------------------------------------
     def send(self, msg) -> bool:
@@ -105,11 +115,15 @@ class Link:
         parser = parser_holder.get(key)
         if parser is None:
             parser = parser_holder[key] = _new_parser(self.sysid)
+            if self.signing_key is not None:
+                signing.configure_parser(parser, self.signing_key, self.mav.signing.timestamp)
         try:
             msgs = parser.parse_buffer(data)
         except Exception:
             self.rx_bad += 1
-            parser_holder[key] = _new_parser(self.sysid)
+            parser_holder[key] = p = _new_parser(self.sysid)
+            if self.signing_key is not None:
+                signing.configure_parser(p, self.signing_key, self.mav.signing.timestamp)
             return
         if not msgs:
             return
@@ -182,7 +196,9 @@ class UdpOutLink(_UdpLink):
         super().__init__(url, sysid, wall_clock)
         _, host, port = parse_url(url)
         self.target = (host, port)
-        self.sock.bind(("0.0.0.0", 0))
+        # a station on this machine: answer only from loopback (nothing else can reach us)
+        self.sock.bind(("127.0.0.1" if host.startswith("127.") or host == "localhost"
+                        else "0.0.0.0", 0))
 
     def _write(self, buf: bytes) -> None:
         try:

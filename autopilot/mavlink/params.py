@@ -5,13 +5,20 @@
 - PARAM_REQUEST_READ by name (index -1) or index; unknown -> PARAM_ERROR.
 - PARAM_SET -> ParamStore.set; ALWAYS answered with PARAM_VALUE (new or unchanged value), plus a
   STATUSTEXT with the reason on rejection. Changes are broadcast only to links whose first list
-  request has been answered (QGC drops early index-65535 values).
+  request has been answered (QGC drops early index-65535 values). PARAM_SET's param_type is not
+  checked (ArduPilot ignores it, and MAVProxy sends REAL32 after an FTP download); the value
+  must fit the parameter's own type (integral for int types, in range, finite).
+- MAV_CMD_PREFLIGHT_STORAGE p1: 0 reload params.parm, 1 save now, 2 reset to defaults
+  (`storage_command`, called by the command dispatcher).
+- MAVLink FTP `@PARAM/param.pck` through `self.ftp` (autopilot/mavlink/ftp.py).
 """
 from __future__ import annotations
 
 import math
 
+from autopilot.mavlink import ftp as _ftp
 from autopilot.mavlink.dialect import mavlink as M
+from autopilot.vehicle_api import MavResult
 
 RATE_PER_S = 5000.0          # PARAM_VALUE per second per link during a list dump
 BURST = 100                  # at most this many per service call
@@ -38,6 +45,11 @@ class ParamService:
         self._muted: set[str] = set()
         params.on_change(self._on_change)
         self.active_dumps = 0
+        self.ftp = _ftp.FtpServer(params, getattr(ctx, "sysid", 1))
+    def on_ftp(self, link, msg) -> None:
+        """FILE_TRANSFER_PROTOCOL: the param.pck server's replies (a burst can be several)."""
+        for reply in self.ftp.handle(link, msg):
+            link.send(reply)
 
     def _st(self, link) -> _DumpState:
         st = self._state.get(id(link))
@@ -111,6 +123,39 @@ class ParamService:
             for other in self.ctx.links:
                 if other is not link and self._st(other).listed:
                     other.send(reply)
+
+    def storage_command(self, action) -> tuple[int, str]:
+        """MAV_CMD_PREFLIGHT_STORAGE param1 -> (MAV_RESULT, reason for a STATUSTEXT or "").
+
+        0 read: values = defaults + params.parm again; 1 write: save now; 2 reset every value
+        (but SYSID_THISMAV) to its airframe default and save. -1/NaN: nothing to do for
+        parameters (QGC sends that when it means the mission store). Changed values go out as
+        PARAM_VALUE to listed links like any other change."""
+        p = self.params
+        if action is None or action != action or action == -1:
+            return int(MavResult.ACCEPTED), ""
+        if not math.isfinite(action) or action != int(action):
+            return int(MavResult.DENIED), "Params: storage action must be 0, 1 or 2"
+        a = int(action)
+        try:
+            if a == 0:
+                if p.storage_path is None:
+                    return int(MavResult.FAILED), "Params: no storage (no state dir)"
+                warnings = p.reload()
+                if warnings:
+                    return int(MavResult.ACCEPTED), f"Params: reloaded, {len(warnings)} bad lines"
+                return int(MavResult.ACCEPTED), ""
+            if a == 1:
+                if p.storage_path is None:
+                    return int(MavResult.FAILED), "Params: no storage (no state dir)"
+                p.save()
+                return int(MavResult.ACCEPTED), ""
+            if a == 2:
+                p.reset_to_defaults()
+                return int(MavResult.ACCEPTED), ""
+        except (OSError, UnicodeDecodeError) as exc:
+            return int(MavResult.FAILED), f"Params: storage failed: {exc}"[:100]
+        return int(MavResult.UNSUPPORTED), ""
 
     # -- outbound ------------------------------------------------------------------------------
     def service(self, now_wall: float) -> None:

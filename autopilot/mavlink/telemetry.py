@@ -21,10 +21,12 @@ FIRMWARE_VERSION_TYPE_OFFICIAL = 255
 VENDOR_ID = 0x1209                  # pid.codes open-source vendor id
 PRODUCT_ID = 0x5741
 
-# What is honestly implemented (see docs/mavlink.md); FENCE/RALLY/TERRAIN are not.
+# What is honestly implemented (see docs/mavlink.md); TERRAIN is not.
 CAPABILITIES = (M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
                 | M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
                 | M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
+                | M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+                | M.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
                 | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
                 | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
@@ -273,6 +275,9 @@ def mission_count_for(status) -> int:
 
 
 def mission_current(status, ident: Identity):
+    svc = getattr(ident, "missions", None)        # GcsService's mission.MissionService
+    if svc is not None:
+        return svc.mission_current(status)
     return M.MAVLink_mission_current_message(0, mission_count_for(status),
                                              M.MISSION_STATE_NO_MISSION, 0)
 

@@ -23,6 +23,10 @@ PARAM_TYPES = {"int8": 2, "int16": 4, "int32": 6, "float": 9}
 _INT_LIMITS = {"int8": (-128, 127), "int16": (-32768, 32767), "int32": (-2**31, 2**31 - 1)}
 
 
+# Values that describe the running process, not a setting: reset/reload leave them alone.
+RUNTIME_PARAMS = ("SYSID_THISMAV",)
+
+
 class ParamError(ValueError):
     pass
 
@@ -122,6 +126,10 @@ class ParamStore:
     def default(self, name: str) -> float:
         return self._defaults[name]
 
+    @property
+    def storage_path(self) -> Path | None:
+        return self._storage
+
     # -- write -------------------------------------------------------------------------------
     def _check(self, name: str, value) -> tuple[bool, str]:
         if name not in self._meta:
@@ -163,30 +171,61 @@ class ParamStore:
     def on_change(self, cb: Callable[[str, float], None]) -> None:
         self._listeners.append(cb)
 
-    def reset_to_defaults(self) -> None:
+    def reset_to_defaults(self, keep: tuple[str, ...] = RUNTIME_PARAMS) -> None:
+        """Every value back to its (airframe) default, except `keep`; then save (may raise OSError)."""
         for n in self._names:
-            self.set(n, self._defaults[n], persist=False)
+            if n not in keep:
+                self.set(n, self._defaults[n], persist=False)
         self.save()
 
+    def reload(self, keep: tuple[str, ...] = RUNTIME_PARAMS) -> list[str]:
+        """Values = defaults + the storage file again (MAV_CMD_PREFLIGHT_STORAGE read).
+
+        Listeners hear about every value that changes; `keep` names stay as they are. Returns the
+        file's warnings (bad lines are skipped, as at start-up). OSError if the file is unreadable."""
+        target = dict(self._defaults)
+        warnings: list[str] = []
+        if self._storage is not None and self._storage.exists():
+            text = self._storage.read_text()
+            for name, value, why in self._parse_lines(text, self._storage.name):
+                if why:
+                    warnings.append(why)
+                else:
+                    target[name] = self._coerce(name, float(value))
+        for n in self._names:
+            if n not in keep and target[n] != self._values[n]:
+                self.set(n, target[n], persist=False)
+        return warnings
+
     # -- storage -----------------------------------------------------------------------------
-    def _load_file(self, path: Path) -> None:
-        """Load NAME VALUE lines; bad lines are skipped with a warning (never fatal)."""
-        try:
-            text = path.read_text()
-        except OSError as exc:
-            self.load_warnings.append(f"cannot read {path}: {exc}")
-            return
+    def _parse_lines(self, text: str, label: str):
+        """(name, value, "") for each valid NAME VALUE line, (None, None, warning) for bad ones."""
         for ln, line in enumerate(text.splitlines(), 1):
             line = line.split("#", 1)[0].strip()
             if not line:
                 continue
             parts = line.replace(",", " ").split()
             if len(parts) < 2:
-                self.load_warnings.append(f"{path.name}:{ln}: malformed line")
+                yield None, None, f"{label}:{ln}: malformed line"
                 continue
-            ok, why = self.set(parts[0], parts[1], persist=False)
+            ok, why = self._check(parts[0], parts[1])
             if not ok:
-                self.load_warnings.append(f"{path.name}:{ln}: {why}")
+                yield None, None, f"{label}:{ln}: {why}"
+                continue
+            yield parts[0], parts[1], ""
+
+    def _load_file(self, path: Path) -> None:
+        """Load NAME VALUE lines; bad lines are skipped with a warning (never fatal)."""
+        try:
+            text = path.read_text()
+        except (OSError, UnicodeDecodeError) as exc:
+            self.load_warnings.append(f"cannot read {path}: {exc}")
+            return
+        for name, value, why in self._parse_lines(text, path.name):
+            if why:
+                self.load_warnings.append(why)
+            else:
+                self.set(name, value, persist=False)
 
     def save(self) -> None:
         """Write only non-default values, atomically (temp file + fsync + rename)."""

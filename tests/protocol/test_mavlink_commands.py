@@ -74,7 +74,8 @@ def test_autopilot_version(client, harness):
     assert av.capabilities & M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
     assert av.capabilities & M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
     assert av.capabilities & M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
-    assert not av.capabilities & M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    assert av.capabilities & M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    assert av.capabilities & M.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
     assert av.flight_sw_version == 0x040500FF
     assert av.uid != 0
     cmd_long(client, M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 1)

@@ -99,7 +99,8 @@ def ftp_reply(m):
 
 
 def test_ftp_open_file_not_found(client, harness):
-    client.mav.file_transfer_protocol_send(0, SYSID, 1, ftp_request(4, data=b"@PARAM/param.pck\0"))
+    """Any path but @PARAM/param.pck: NAK FileNotFound at once (QGC/MAVProxy fall back)."""
+    client.mav.file_transfer_protocol_send(0, SYSID, 1, ftp_request(4, data=b"@SYS/threads.txt\0"))
     m = recv(client, "FILE_TRANSFER_PROTOCOL")
     seq, op, req, data = ftp_reply(m)
     assert (seq, op, req, data) == (8, 129, 4, bytes([10]))
@@ -107,10 +108,10 @@ def test_ftp_open_file_not_found(client, harness):
     client.mav.file_transfer_protocol_send(0, SYSID, 1, ftp_request(2, seq=9))
     assert ftp_reply(recv(client, "FILE_TRANSFER_PROTOCOL"))[1:3] == (128, 2)
     client.mav.file_transfer_protocol_send(0, SYSID, 1, ftp_request(5, seq=11))
-    assert ftp_reply(recv(client, "FILE_TRANSFER_PROTOCOL"))[1:] == (129, 5, bytes([7]))
+    assert ftp_reply(recv(client, "FILE_TRANSFER_PROTOCOL"))[1:] == (129, 5, bytes([4]))  # InvalidSession
 
 
-def test_mission_download_and_upload_refused(client, harness):
+def test_mission_download_home_and_clear(client, harness):
     for mtype, expect in ((0, 1), (1, 0), (2, 0)):
         client.mav.mission_request_list_send(SYSID, 1, mtype)
         mc = recv(client, "MISSION_COUNT", cond=lambda m: m.mission_type == mtype)
@@ -121,12 +122,9 @@ def test_mission_download_and_upload_refused(client, harness):
     assert item.frame == M.MAV_FRAME_GLOBAL and item.x != 0
     client.mav.mission_request_send(SYSID, 1, 0, 0)                # legacy (pymavlink waypoints)
     assert recv(client, "MISSION_ITEM").seq == 0
-    client.mav.mission_count_send(SYSID, 1, 3, 1)
+    client.mav.mission_clear_all_send(SYSID, 1, 2)                 # clears are accepted now
     ack = recv(client, "MISSION_ACK")
-    assert ack.type == M.MAV_MISSION_UNSUPPORTED and ack.mission_type == 1
-    client.mav.mission_clear_all_send(SYSID, 1, 2)
-    ack = recv(client, "MISSION_ACK")
-    assert ack.type == M.MAV_MISSION_UNSUPPORTED and ack.mission_type == 2
+    assert ack.type == M.MAV_MISSION_ACCEPTED and ack.mission_type == 2
 
 
 def test_qgc_like_connect_sequence(client, harness):

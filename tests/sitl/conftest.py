@@ -119,6 +119,22 @@ class Gcs:
     def heartbeat(self):
         return self.last.get("HEARTBEAT")
 
+    def send_heartbeat(self) -> None:
+        """A ground station's HEARTBEAT (arms the vehicle's GCS failsafe)."""
+        self.m.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS,
+                                  mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+
+    def set_param(self, name: str, value: float) -> None:
+        for _ in range(5):
+            self.m.mav.param_set_send(self.m.target_system, 1, name.encode(), float(value), 9)
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 1.0:
+                self.pump()
+                pv = self.last.get("PARAM_VALUE")
+                if pv is not None and pv.param_id == name and abs(pv.param_value - value) < 1e-6:
+                    return
+        raise AssertionError(f"PARAM_SET {name}={value} not confirmed")
+
     def armed(self) -> bool:
         hb = self.heartbeat()
         return bool(hb and hb.base_mode & mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED)

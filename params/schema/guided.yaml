@@ -1,0 +1,1 @@
+GUID_TIMEOUT: {type: float, default: 3.0, min: 0.1, max: 5.0, unit: "s", description: "Streamed GUIDED velocity/acceleration/attitude targets older than this (wall time) stop the vehicle and hold position"}
