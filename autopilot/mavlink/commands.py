@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from autopilot.mavlink import frames
+from autopilot.mavlink import frames, standard_modes
 from autopilot.mavlink.dialect import mavlink as M
 from autopilot.mavlink.frames import FrameError, degE7
 from autopilot.mavlink.telemetry import BUILDERS
@@ -31,8 +31,7 @@ SEV_INFO = M.MAV_SEVERITY_INFO
 ID_AUTOPILOT_VERSION = M.MAVLINK_MSG_ID_AUTOPILOT_VERSION
 ID_HOME_POSITION = M.MAVLINK_MSG_ID_HOME_POSITION
 ID_MESSAGE_INTERVAL = M.MAVLINK_MSG_ID_MESSAGE_INTERVAL
-UNSUPPORTED_REQUESTS = frozenset((300, 395, 397, 435))   # PROTOCOL_VERSION, COMP_INFO/METADATA,
-#                                                          AVAILABLE_MODES (not in this dialect)
+UNSUPPORTED_REQUESTS = frozenset((300, 395, 397))   # PROTOCOL_VERSION, COMPONENT_INFO/METADATA
 
 
 @dataclass(slots=True)
@@ -90,7 +89,7 @@ class CommandDispatcher:
         M.MAV_CMD_NAV_RETURN_TO_LAUNCH, M.MAV_CMD_DO_SET_MODE, M.MAV_CMD_NAV_LOITER_UNLIM,
         M.MAV_CMD_DO_REPOSITION, M.MAV_CMD_DO_SET_HOME, M.MAV_CMD_CONDITION_YAW,
         M.MAV_CMD_DO_CHANGE_SPEED, M.MAV_CMD_MISSION_START, M.MAV_CMD_DO_FLIGHTTERMINATION,
-        M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN))
+        M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, M.MAV_CMD_DO_SET_STANDARD_MODE))
 
     def __init__(self, vehicle, ctx):
         self.vehicle = vehicle
@@ -121,6 +120,7 @@ class CommandDispatcher:
             M.MAV_CMD_RUN_PREARM_CHECKS: self._run_prearm_checks,
             M.MAV_CMD_PREFLIGHT_STORAGE: self._preflight_storage,
             M.MAV_CMD_DO_FLIGHTTERMINATION: self._flight_termination,
+            M.MAV_CMD_DO_SET_STANDARD_MODE: self._set_standard_mode,
             M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: self._reboot,
         }
 
@@ -261,6 +261,15 @@ class CommandDispatcher:
         mid = int(mid)
         if mid in UNSUPPORTED_REQUESTS:
             return Outcome(MavResult.UNSUPPORTED)
+        if mid == M.MAVLINK_MSG_ID_AVAILABLE_MODES:
+            q = c.p[1]
+            idx = 0 if not _finite(q) else int(q)
+            msgs = standard_modes.available_modes(idx)
+            if not msgs:
+                return Outcome(MavResult.DENIED, f"AVAILABLE_MODES: no mode {idx}")
+            return Outcome(MavResult.ACCEPTED, send=msgs)
+        if mid == M.MAVLINK_MSG_ID_CURRENT_MODE:
+            return Outcome(MavResult.ACCEPTED, send=[standard_modes.current_mode(status.custom_mode)])
         if mid == ID_MESSAGE_INTERVAL:
             q = c.p[1]
             if not _finite(q) or not 0 <= q <= 0xFFFF:
@@ -307,6 +316,12 @@ class CommandDispatcher:
         out = _from_result(r)
         out.send, out.broadcast = msgs, True          # MISSION_CURRENT to every link
         return out
+
+    def _set_standard_mode(self, c: Cmd, status, link) -> Outcome:
+        std = c.p[0]
+        if not _finite(std) or int(std) not in standard_modes.STANDARD_TO_CUSTOM:
+            return Outcome(MavResult.FAILED, f"No standard mode {std}")
+        return _from_result(self.vehicle.set_mode(standard_modes.STANDARD_TO_CUSTOM[int(std)]))
 
     def _flight_termination(self, c: Cmd, status, link) -> Outcome:
         if not _finite(c.p[0]) or c.p[0] <= 0.5:

@@ -137,9 +137,12 @@ class GcsService:
     def _send_due(self, status, now: float) -> None:
         hb_state = (status.armed, status.custom_mode, status.guided_active)
         if hb_state != self._hb_state:
+            mode_changed = self._hb_state is not None and hb_state[1] != self._hb_state[1]
             self._hb_state = hb_state
             for ln in self.links:
                 ln.streams.force_heartbeat()
+                if mode_changed and ln.has_peer:
+                    ln.send(BUILDERS[M.MAVLINK_MSG_ID_CURRENT_MODE](status, self.ident))
         t = status.time_s
         built: dict | None = None
         for ln in self.links:

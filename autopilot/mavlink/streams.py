@@ -33,6 +33,7 @@ DEFAULT_RATES_HZ: dict[int, float] = {
     M.MAVLINK_MSG_ID_RC_CHANNELS: 1.0,
     M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 1.0,
     M.MAVLINK_MSG_ID_SCALED_PRESSURE: 1.0,
+    M.MAVLINK_MSG_ID_CURRENT_MODE: 0.5,       # and on every mode change
 }
 
 # ArduPilot's REQUEST_DATA_STREAM groups, restricted to what we can build (MAVLINK_COMPAT §4.3).

@@ -12,6 +12,7 @@ import zlib
 from dataclasses import dataclass, field
 
 from autopilot.control.attitude_math import quat_to_euler
+from autopilot.mavlink import standard_modes
 
 from autopilot.mavlink.dialect import mavlink as M
 from sitl.geo import ned_to_geodetic
@@ -311,6 +312,10 @@ def statustext_chunks(severity: int, text: str, msg_id: int) -> list:
 
 
 # id -> builder: everything the streams can send and REQUEST_MESSAGE can ask for.
+def current_mode(status, ident: Identity):
+    return standard_modes.current_mode(status.custom_mode)
+
+
 BUILDERS = {
     M.MAVLINK_MSG_ID_HEARTBEAT: heartbeat,
     M.MAVLINK_MSG_ID_SYS_STATUS: sys_status,
@@ -330,4 +335,5 @@ BUILDERS = {
     M.MAVLINK_MSG_ID_MISSION_CURRENT: mission_current,
     M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
     M.MAVLINK_MSG_ID_FLIGHT_INFORMATION: flight_information,
+    M.MAVLINK_MSG_ID_CURRENT_MODE: current_mode,
 }

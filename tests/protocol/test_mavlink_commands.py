@@ -129,7 +129,7 @@ def test_request_home_and_unsupported_requests(client, harness):
     assert ack_for(client, M.MAV_CMD_REQUEST_MESSAGE).result == M.MAV_RESULT_ACCEPTED
     hp = recv(client, "HOME_POSITION")
     assert abs(hp.latitude - DEFAULT_HOME.lat_deg * 1e7) < 2
-    for mid in (300, 395, 397, 435):
+    for mid in (300, 395, 397):
         cmd_long(client, M.MAV_CMD_REQUEST_MESSAGE, mid)
         assert ack_for(client, M.MAV_CMD_REQUEST_MESSAGE).result == M.MAV_RESULT_UNSUPPORTED
     harness.vehicle.home = None

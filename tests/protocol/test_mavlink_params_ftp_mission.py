@@ -130,7 +130,7 @@ def test_mission_download_home_and_clear(client, harness):
 def test_qgc_like_connect_sequence(client, harness):
     """Every request of QGC's InitialConnectStateMachine answered well within its timeouts."""
     t0 = time.monotonic()
-    for mid, want in ((148, 0), (435, 3), (397, 3), (395, 3)):
+    for mid, want in ((148, 0), (435, 0), (397, 3), (395, 3)):
         client.mav.command_long_send(SYSID, 1, M.MAV_CMD_REQUEST_MESSAGE, 0, mid, 0, 0, 0, 0, 0, 0)
         ack = recv(client, "COMMAND_ACK", timeout=0.5,
                    cond=lambda m: m.command == M.MAV_CMD_REQUEST_MESSAGE)
