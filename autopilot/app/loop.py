@@ -36,9 +36,13 @@ STAGES = ("physics", "parse", "estimator", "commander", "controller", "allocator
 
 
 def make_estimator(params, origin: GeoOrigin):
+    """AHRS_EKF_TYPE: 10 simulator truth, 3 EKF, 0 complementary filter."""
     kind = int(params["AHRS_EKF_TYPE"])
     if kind == 10:
         return TruthEstimator()
+    if kind == 3:
+        from autopilot.estimation.ekf import EkfEstimator
+        return EkfEstimator(origin, params)
     from autopilot.estimation.complementary import ComplementaryEstimator
     return ComplementaryEstimator(origin, params)
 
@@ -76,6 +80,7 @@ class Autopilot:
         self.missions = MissionStore(opts.state_dir)
         self.commander = Commander(airframe, self.params, origin, self.estimator.name,
                                    missions=self.missions)
+        self.commander.estimator_report = self.estimator.report
         self.params.on_change(self._param_changed)
         self.gcs = None
         if opts.mavlink_urls:
@@ -116,6 +121,7 @@ class Autopilot:
         elif name == "AHRS_EKF_TYPE" and not self.commander.armed:
             self.estimator = make_estimator(self.params, self.origin)
             self.commander.estimator_name = self.estimator.name
+            self.commander.estimator_report = self.estimator.report
             self.commander.say(6, f"Estimator: {self.estimator.name}")
 
     # ---------------------------------------------------------------- one step

@@ -98,6 +98,9 @@ class Commander:
             missions.on_change(self._plan_changed)
         self.fs = FailsafeState()
         self.reboot_requested = False
+        self.estimator_report = lambda: None        # set by the loop: Estimator.report
+        self._ekf_fs = False                         # EKF failsafe latched
+        self._pos_lost_since: float | None = None
         self.gcs_heartbeat_wall = lambda: None     # set by the loop: GcsService's last GCS beat
         self._guided_att: tuple | None = None       # (q, climb m/s, wall stamp) attitude target
         self._target_wall = -1e9                    # wall time of the last streamed target
@@ -417,7 +420,7 @@ class Commander:
             mission_seq=min(self.mission.seq, max(0, len(self.mission.items) - 1)),
             mission_state=self.mission.state,
             fence_breached=self.fs.fence_breach,
-            extra={"span_v": span})
+            extra={"span_v": span, "ekf": self.estimator_report()})
 
     # ------------------------------------------------------------------ per step
     def update(self, frame: SensorFrame, est: Estimate, est_health: dict[str, bool],
@@ -596,6 +599,11 @@ class Commander:
 
     def _land_setpoint(self, dt: float) -> Setpoint:
         p = self._pos()
+        if not self.est_health.get("position", False):
+            # no position: level, hold heading, descend at LAND_SPEED (ArduPilot LAND without GPS)
+            return Setpoint(self.time_s, SetpointKind.ATTITUDE_ALT, pos_ned_m=(0.0, 0.0, p[2]),
+                            vel_ned_m_s=(0.0, 0.0, self.p["LAND_SPEED"] / 100.0),
+                            yaw_rad=self._yaw_sp, use_position_z=False)
         alt = self.home_ned[2] - p[2]
         low = self.p["LAND_ALT_LOW"] / 100.0
         high_speed = self.p["LAND_SPEED_HIGH"] / 100.0 or self.p["WPNAV_SPEED_DN"] / 100.0
@@ -669,6 +677,33 @@ class Commander:
                     from autopilot.commander.failsafe import batt_action
                     self._failsafe(batt_action(act), f"Battery {name}")
         self._check_fence()
+        self._check_estimate()
+
+    def _check_estimate(self) -> None:
+        """EKF failsafe (ArduPilot FS_EKF_ACTION): flying in a mode that needs a position and
+        the estimator has lost it for 1 s -> 1 LAND, 2 ALT_HOLD, 3 LAND even in STABILIZE."""
+        act = int(self._opt("FS_EKF_ACTION", 1))
+        good = self.est_health.get("position", False)
+        if good:
+            self._pos_lost_since = None
+            if self._ekf_fs:
+                self._ekf_fs = False
+                self.say(6, "EKF failsafe cleared")
+            return
+        if not self._flying() or act == 0:
+            return
+        if self._pos_lost_since is None:
+            self._pos_lost_since = self.time_s
+            return
+        if self._ekf_fs or self.time_s - self._pos_lost_since < 1.0:
+            return
+        if self.mode in POSITION_MODES or self.mode == CopterMode.LAND or act == 3:
+            self._ekf_fs = True
+            self.say(2, "EKF failsafe: position estimate lost")
+            if act == 2:
+                self._enter_mode(CopterMode.ALT_HOLD)
+            elif self.mode != CopterMode.LAND:
+                self._enter_mode(CopterMode.LAND)
 
     def _check_fence(self) -> None:
         if not int(self._opt("FENCE_ENABLE", 0)) or self.est is None or not self.armed:

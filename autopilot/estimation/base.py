@@ -19,3 +19,20 @@ class Estimator(ABC):
     def health(self) -> dict[str, bool]:
         """Which parts of the estimate can be trusted: keys 'attitude', 'position', 'gps'."""
         return {"attitude": True, "position": True, "gps": True}
+
+    def report(self) -> dict:
+        """Filter status for EKF_STATUS_REPORT / ESTIMATOR_STATUS: 'flags' (EKF_STATUS_FLAGS),
+        test ratios ('velocity_variance', 'pos_horiz_variance', 'pos_vert_variance',
+        'compass_variance', 'terrain_alt_variance'; < 1 is healthy) and 'sigma' (1-sigma
+        'pos', 'vel', 'att' triples). Filters without covariance report flags only."""
+        h = self.health()
+        flags = 0
+        if h.get("attitude"):
+            flags |= 1
+        if h.get("position"):
+            flags |= 2 | 4 | 8 | 16 | 32 | 256 | 512
+        if not flags:
+            flags = 1024                     # EKF_UNINITIALIZED
+        return {"flags": flags, "velocity_variance": 0.0, "pos_horiz_variance": 0.0,
+                "pos_vert_variance": 0.0, "compass_variance": 0.0, "terrain_alt_variance": 0.0,
+                "sigma": None}

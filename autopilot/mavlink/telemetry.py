@@ -312,6 +312,35 @@ def statustext_chunks(severity: int, text: str, msg_id: int) -> list:
 
 
 # id -> builder: everything the streams can send and REQUEST_MESSAGE can ask for.
+def _ekf(status) -> dict:
+    return status.extra.get("ekf") or {"flags": 1024}
+
+
+def ekf_status_report(status, ident: Identity):
+    """ArduPilot's EKF_STATUS_REPORT: what QGroundControl's EKF indicator shows."""
+    r = _ekf(status)
+    return M.MAVLink_ekf_status_report_message(
+        int(r.get("flags", 0)) & 0xFFFF, _f(r.get("velocity_variance", 0.0)),
+        _f(r.get("pos_horiz_variance", 0.0)), _f(r.get("pos_vert_variance", 0.0)),
+        _f(r.get("compass_variance", 0.0)), _f(r.get("terrain_alt_variance", 0.0)), 0.0)
+
+
+def estimator_status(status, ident: Identity):
+    """ESTIMATOR_STATUS (common): the same ratios, plus 1-sigma accuracies when known."""
+    r = _ekf(status)
+    sig = r.get("sigma") or {}
+    pos = sig.get("pos") or (math.nan, math.nan, math.nan)
+    flags = int(r.get("flags", 0))
+    est_flags = flags & 0x3FF                     # bits 1..512 mean the same in both enums
+    if flags & 32768:
+        est_flags |= 1024                         # GPS glitch
+    return M.MAVLink_estimator_status_message(
+        int(status.time_s * 1e6), est_flags, _f(r.get("velocity_variance", 0.0)),
+        _f(r.get("pos_horiz_variance", 0.0)), _f(r.get("pos_vert_variance", 0.0)),
+        _f(r.get("compass_variance", 0.0)), _f(r.get("terrain_alt_variance", 0.0)), 0.0,
+        _f(math.hypot(pos[0], pos[1])), _f(pos[2]))
+
+
 def current_mode(status, ident: Identity):
     return standard_modes.current_mode(status.custom_mode)
 
@@ -336,4 +365,6 @@ BUILDERS = {
     M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
     M.MAVLINK_MSG_ID_FLIGHT_INFORMATION: flight_information,
     M.MAVLINK_MSG_ID_CURRENT_MODE: current_mode,
+    M.MAVLINK_MSG_ID_EKF_STATUS_REPORT: ekf_status_report,
+    M.MAVLINK_MSG_ID_ESTIMATOR_STATUS: estimator_status,
 }

@@ -9,3 +9,4 @@ BATT_FS_LOW_ACT: {type: int8, default: 0, min: 0, max: 7, unit: "", description:
 BATT_FS_CRT_ACT: {type: int8, default: 0, min: 0, max: 7, unit: "", description: "Critical-battery action, values as BATT_FS_LOW_ACT"}
 BATT_LOW_MAH: {type: float, default: 0.0, min: 0.0, max: 1000000.0, unit: "mAh", description: "Remaining capacity below which the low-battery action runs (0 disables)"}
 BATT_CRT_MAH: {type: float, default: 0.0, min: 0.0, max: 1000000.0, unit: "mAh", description: "Remaining capacity below which the critical-battery action runs (0 disables)"}
+FS_EKF_ACTION: {type: int8, default: 1, min: 0, max: 3, unit: "", description: "Position-estimate loss (1 s) while flying a position mode: 0 report only, 1 Land, 2 AltHold, 3 Land even in STABILIZE"}

@@ -137,3 +137,29 @@ def test_flight_termination_stops_the_motors():
     L.run_for(0.5)
     assert L.frame.vel_ned_m_s[2] > 3.0               # falling
     assert all(w < 300 for w in L.frame.rotor_speed_rad_s)
+
+
+def _drop_gps(loop):
+    orig = loop.sim.step_frame
+
+    def step(pwm, rate):
+        s = orig(pwm, rate)
+        s.get("sensors", {}).pop("gps", None)
+        return s
+    loop.sim.step_frame = step
+
+
+def test_permanent_gps_loss_lands_instead_of_flying_away():
+    """Sensor-based estimate, GPS gone for good: EKF failsafe (FS_EKF_ACTION 1) lands."""
+    L, c, _ = _airborne({"AHRS_EKF_TYPE": 0})
+    assert c.est_health["position"]
+    x0 = L.frame.pos_ned_m
+    _drop_gps(L)
+    L.run_for(60.0)
+    assert any("EKF failsafe" in m for _, m in c.messages)
+    assert not c.armed and c.landed
+    f = L.frame
+    assert abs(f.pos_ned_m[2]) < 0.2                             # on the ground
+    # it comes down where dead reckoning has taken it: measured 17.8 m from a 5 m hover with the
+    # complementary filter, whose tilt drifts ~1 deg once GPS stops correcting it
+    assert math.hypot(f.pos_ned_m[0] - x0[0], f.pos_ned_m[1] - x0[1]) < 25.0
