@@ -37,6 +37,8 @@ def main() -> int:
     ap.add_argument("--hover", type=float, default=60.0, help="simulated hover seconds")
     ap.add_argument("--airframe", default="os4")
     ap.add_argument("--instance", type=int, default=37)
+    ap.add_argument("--estimator", choices=("truth", "ekf", "complementary"), default="truth",
+                    help="AHRS_EKF_TYPE for the run (set over MAVLink before arming)")
     args = ap.parse_args()
     gcs_port = free_udp_port()
     phys_port = 9002 + 10 * args.instance
@@ -62,6 +64,14 @@ def main() -> int:
                     return msg
             raise RuntimeError("timeout")
 
+        est = {"truth": 10, "ekf": 3, "complementary": 0}[args.estimator]
+        for _ in range(5):
+            m.mav.param_set_send(m.target_system, 1, b"AHRS_EKF_TYPE", est, 2)
+            pv = m.recv_match(type="PARAM_VALUE", blocking=True, timeout=1,
+                              condition='PARAM_VALUE.param_id=="AHRS_EKF_TYPE"')
+            if pv is not None and int(pv.param_value) == est:
+                break
+        time.sleep(0.5)
         wait(lambda x: x.get_type() == "SYS_STATUS" and
              x.onboard_control_sensors_health & mavutil.mavlink.MAV_SYS_STATUS_PREARM_CHECK)
         m.set_mode("GUIDED")
@@ -87,7 +97,7 @@ def main() -> int:
     rtf = (t_sim1 - t_sim0) / (t_wall1 - t_wall0)
     print(f"hover {t_sim1 - t_sim0:.1f} s simulated in {t_wall1 - t_wall0:.2f} s wall "
           f"(altitude at end {alt:.2f} m)")
-    print(f"real-time factor: {rtf:.1f}x  (target >= 20x)")
+    print(f"real-time factor: {rtf:.1f}x  (target >= 20x), estimator {args.estimator}")
     if prof.exists():
         p = json.loads(prof.read_text())
         per = p["stage_us_per_frame"]
@@ -102,7 +112,8 @@ def main() -> int:
     sim_log.close()
     for line in (tmp / "simbridge.log").read_text().splitlines():
         if "stopped at" in line:
-            print("  simbridge's own work: " + line.split(", ")[-1])
+            own = [p for p in line.replace(";", ",").split(", ") if "us per stepped frame" in p]
+            print("  simbridge's own work: " + (own[0] if own else line))
     return 0
 
 

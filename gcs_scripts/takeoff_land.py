@@ -134,6 +134,8 @@ def main(argv=None) -> int:
     ap.add_argument("--tolerance", type=float, default=0.2, help="hover error limit, m")
     ap.add_argument("--wall-timeout", type=float, default=60.0, help="dead-link timeout, s")
     ap.add_argument("--plot", default=None, metavar="PNG", help="save altitude/north-position plot")
+    ap.add_argument("--estimator", choices=("vehicle", "truth", "ekf", "complementary"),
+                    default="vehicle", help="set AHRS_EKF_TYPE before arming (default: leave it)")
     args = ap.parse_args(argv)
     v = Vehicle(args.connect, args.wall_timeout)
     print(f"takeoff_land: waiting for a vehicle on {args.connect}")
@@ -145,6 +147,19 @@ def main(argv=None) -> int:
     try:
         v.set_rate(mavutil.mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 20)
         v.set_rate(mavutil.mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE, 5)
+        if args.estimator != "vehicle":
+            value = {"truth": 10, "ekf": 3, "complementary": 0}[args.estimator]
+            for _ in range(5):
+                v.m.mav.param_set_send(v.m.target_system, 1, b"AHRS_EKF_TYPE", value,
+                                       mavutil.mavlink.MAV_PARAM_TYPE_INT8)
+                pv = v.m.recv_match(type="PARAM_VALUE", blocking=True, timeout=1,
+                                    condition='PARAM_VALUE.param_id=="AHRS_EKF_TYPE"')
+                if pv is not None and int(pv.param_value) == value:
+                    break
+            else:
+                raise Fail(f"could not select the {args.estimator} estimator")
+            print(f"  estimator: {args.estimator}")
+            v.prearm_ok = False
         v.wait("pre-arm checks", lambda: v.prearm_ok and v.pos is not None, 120)
         v.m.set_mode("GUIDED")
         v.wait("GUIDED mode", lambda: v.mode == 4, 10)

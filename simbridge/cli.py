@@ -9,6 +9,7 @@ from sitl.airframe import AirframeError, load_airframe
 from sitl.geo import DEFAULT_HOME, parse_home
 from sitl.jsonlink import physics_port
 from simbridge.environment.wind import WindConfig
+from simbridge.faults import FaultError, parse_fault_arg
 from simbridge.link.server import PhysicsServer, log
 from simbridge.simulator import Simulator
 
@@ -49,6 +50,13 @@ def _positive(text: str) -> float:
     return v
 
 
+def _fault(text: str) -> tuple[float, dict]:
+    try:
+        return parse_fault_arg(text)
+    except FaultError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def parse_args(argv=None) -> argparse.Namespace:
     p = _Parser(prog="simbridge", description="Physics process of the SITL (ArduPilot JSON link).")
     p.add_argument("--airframe", default="os4", help="params/airframes/<NAME>.yaml or a path")
@@ -62,6 +70,10 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--turbulence", type=_nonneg, default=0.0, help="gust std per axis [m/s]")
     p.add_argument("--turbulence-time", type=_positive, default=2.0,
                    help="gust correlation time [s]")
+    p.add_argument("--fault", type=_fault, action="append", default=[], metavar="KEY=VALUE@T",
+                   help="scripted sensor fault at sim time T [s], repeatable, applied in order "
+                        "(gps.mode=lost@30, mag.disturbance_gauss=0.3,0,0@10, baro.clear@60, "
+                        "clear@90; see docs/faults.md)")
     a = p.parse_args(argv)
     if a.instance < 0:
         p.error("--instance must be >= 0")
@@ -80,6 +92,8 @@ def main(argv=None) -> int:
     port = physics_port(a.instance) if a.port is None else a.port
     sim = Simulator(af, home=a.home, seed=a.seed, physics_rate_hz=a.physics_rate,
                     wind=WindConfig(a.wind, a.turbulence, a.turbulence_time))
+    for t, spec in a.fault:
+        sim.faults.add_scheduled(t, spec)
     try:
         server = PhysicsServer(sim, a.host, port)
     except OSError as exc:
@@ -96,7 +110,8 @@ def main(argv=None) -> int:
     st = server.stats
     per = server.busy_s / st["stepped"] * 1e6 if st.get("stepped") else 0.0
     log(f"stopped at t={sim.time_s:.3f} s: " + ", ".join(f"{k} {v}" for k, v in st.items())
-        + f", {per:.1f} us per stepped frame")
+        + f", {per:.1f} us per stepped frame"
+        + "; control " + ", ".join(f"{k} {v}" for k, v in server.control_stats.items()))
     return 0
 
 

@@ -6,7 +6,8 @@ body drag (aero.drag) are applied as generalized forces: force in world axes, to
 (MuJoCo's free-joint rotational dofs are body-frame), held over the substep. The gyroscopic term
 uses omega extrapolated to mid-substep with the last acceleration, which makes it second order
 (total angular momentum drifts ~3e-6 per second at 1 kHz instead of ~6e-4).
-Sensors are sampled once per frame.
+Sensors are sampled once per frame. `faults` (simbridge.faults.FaultState) holds the run-time
+sensor faults; scheduled ones are applied at the first frame at or after their time.
 """
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ from simbridge.actuators import RotorSet
 from simbridge.aero.drag import body_drag
 from simbridge.environment.magfield import CANBERRA_NED_GAUSS
 from simbridge.environment.wind import Wind, WindConfig
+from simbridge.faults import FaultState
 from simbridge.frames import quat_to_rot
 from simbridge.model_builder import G, build_mjcf
 from simbridge.sensors.baro import Baro
@@ -60,13 +62,17 @@ class Simulator:
         self.imu, self.baro = Imu(s, n), Baro(s, n)
         self.mag, self.gps = Mag(s, n, mag_field_ned_gauss), Gps(s, n, home)
         self.battery = Battery(airframe.battery)
+        self.faults = FaultState()
+        for sensor in (self.imu, self.baro, self.mag, self.gps):
+            sensor.faults = self.faults
         self._drag = airframe.body.drag_coeff_n_s2_m2
         self._rates: dict[float, _Substeps] = {}
         self.reset()
 
     # -- state -------------------------------------------------------------------------------
     def reset(self) -> None:
-        """Back to the start: on the gear at the NED origin, motors stopped, same random stream."""
+        """Back to the start: on the gear at the NED origin, motors stopped, same random stream,
+        no active faults (a fault schedule is kept)."""
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         m.opt.timestep = 1.0 / self.physics_rate_hz
@@ -81,6 +87,7 @@ class Simulator:
         for sensor in (self.baro, self.mag, self.gps, self.battery):
             sensor.reset()
         self.wind_ned = self.wind.cfg.steady_ned_m_s
+        self.faults.clear()
 
     def set_state(self, pos_ned=None, vel_ned=None, quat=None, omega_frd=None,
                   rotor_speeds=None) -> None:
@@ -148,6 +155,8 @@ class Simulator:
     def _state(self, frame_dt: float) -> dict:
         d = self.data
         t = d.time
+        if self.faults.schedule:
+            self.faults.tick(t)
         x, y, z, qw, qx, qy, qz = self._qpos.tolist()
         vn, ve, vd, p, q, r = vel = self._qvel.tolist()
         an, ae, ad = self._qacc.tolist()[:3]   # RK4-averaged acceleration of the last substep

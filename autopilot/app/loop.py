@@ -82,14 +82,18 @@ class Autopilot:
                                    missions=self.missions)
         self.commander.estimator_report = self.estimator.report
         self.params.on_change(self._param_changed)
+        from autopilot.logs import open_logs
+        self.logs = open_logs(opts.state_dir, meta={"airframe": str(getattr(airframe, "name", "")),
+                                                    "estimator": self.estimator.name,
+                                                    "frame_rate_hz": int(self.params["SCHED_LOOP_RATE"])})
         self.gcs = None
         if opts.mavlink_urls:
             from autopilot.mavlink.gcs import GcsService
             self.gcs = GcsService(list(opts.mavlink_urls), opts.sysid, airframe, self.params,
                                   self.commander, missions=self.missions,
-                                  state_dir=opts.state_dir)
+                                  state_dir=opts.state_dir, tlog=self.logs.tlog)
             self.commander.gcs_heartbeat_wall = self.gcs.last_gcs_heartbeat_wall
-        for w in self.params.load_warnings + self.missions.load_warnings:
+        for w in self.params.load_warnings + self.missions.load_warnings + self.logs.warnings:
             self.commander.say(4, f"Storage: {w}")
         self.frame_rate = int(self.params["SCHED_LOOP_RATE"])
         self.out: ActuatorCommand = self.allocator.idle(0.0, False)
@@ -145,6 +149,8 @@ class Autopilot:
         else:
             out = self.allocator.allocate(wrench, est, armed)
             self.controller.report_saturation(out.saturated)
+        self.logs.frame(frame, est, sp, wrench, out, self.commander.mode, armed,
+                        self.controller.last_attitude_target, self.estimator)
         t4 = pc()
         prof["estimator"] += t1 - t0
         prof["commander"] += t2 - t1
@@ -186,6 +192,7 @@ class Autopilot:
     def run(self) -> int:
         link = PhysicsLink(self.opts.physics_host, self.opts.physics_port, self.frame_rate,
                            pwm16=bool(self.params["SIM_PWM16"]))
+        self.commander.physics_control = link.send_control
         pc = time.perf_counter
         prof = self.prof
         speed = self.opts.speedup
@@ -207,6 +214,7 @@ class Autopilot:
                     print(f"autopilot: {exc}", file=sys.stderr)
                     return 3
                 tb = pc()
+                self.logs.sensor_line(link.last_raw)
                 try:
                     frame = parse_state(state, link.frame_count)
                 except StateLineError as exc:
@@ -248,6 +256,7 @@ class Autopilot:
                 self.write_profile(self.opts.profile_out)
             if self._events:
                 self._events.close()
+            self.logs.close()
         return 0
 
     def write_profile(self, path: Path) -> None:

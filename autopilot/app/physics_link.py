@@ -7,12 +7,18 @@ wall-clock timeout never advances the simulated clock.
 
 Waiting: a blocking recv costs ~75 us of kernel wake-up per frame; polling the non-blocking
 socket for a short while first takes that to a few us when the physics answers quickly.
+
+Control: `send_control({"fault": {...}})` sends a JSON control datagram (docs/faults.md) to the
+same physics address from the same socket; its `{"fault_ack": ...}` answer arrives among the state
+replies, and `exchange()` skips it (keeping the newest in `last_fault_ack`).
 """
 from __future__ import annotations
 
 import select
 import socket
 import time
+
+import orjson
 
 from sitl.jsonlink import MAGIC_16, MAGIC_FLOAT16, PacketError, decode_state, pack_servo
 
@@ -36,6 +42,10 @@ class PhysicsLink:
         self.frame_count = -1          # the first frame sent is 0: "a (re)started autopilot"
         self.refused = 0
         self.resends = 0
+        self.last_raw = b""            # the datagram of the last accepted state (sensor log)
+        self.last_fault_ack: dict | None = None    # newest {"fault_ack": ..., ["error": ...]}
+        self.control_sent = 0
+        self.control_errors = 0
 
     def exchange(self, pwm_us, on_wait=None, give_up_s: float | None = None,
                  overlap=None) -> dict:
@@ -86,11 +96,31 @@ class PhysicsLink:
             except (PacketError, ValueError):
                 self.refused += 1
                 continue
+            if "fault_ack" in state:       # answer to send_control, not a state line
+                self.last_fault_ack = state
+                continue
             fc = state.get("frame_count")
             if fc is not None and fc != self.frame_count:
                 self.refused += 1          # stale answer to an earlier frame
                 continue
+            self.last_raw = data
             return state
+
+    def send_control(self, obj: dict) -> None:
+        """Send one JSON control datagram (e.g. {"fault": {"gps": {"mode": "lost"}}}).
+
+        Fire and forget: never blocks, never touches the frame count; the physics applies it
+        before the next frame it steps. The acknowledgement is picked up by `exchange()`
+        (`last_fault_ack`). TypeError if `obj` is not a dict or not JSON-serialisable.
+        """
+        if not isinstance(obj, dict):
+            raise TypeError(f"control datagram must be a dict, got {type(obj).__name__}")
+        data = orjson.dumps(obj)
+        try:
+            self.sock.sendto(data, self.addr)
+            self.control_sent += 1
+        except OSError:                    # e.g. a pending ICMP error: UDP, best effort
+            self.control_errors += 1
 
     def close(self) -> None:
         self.sock.close()

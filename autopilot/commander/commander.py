@@ -99,6 +99,7 @@ class Commander:
         self.fs = FailsafeState()
         self.reboot_requested = False
         self.estimator_report = lambda: None        # set by the loop: Estimator.report
+        self.physics_control = None                  # set by the loop: PhysicsLink.send_control
         self._ekf_fs = False                         # EKF failsafe latched
         self._pos_lost_since: float | None = None
         self.gcs_heartbeat_wall = lambda: None     # set by the loop: GcsService's last GCS beat
@@ -741,6 +742,17 @@ class Commander:
             if self.mode != CopterMode.LAND:
                 self._enter_mode(CopterMode.LAND)
                 self.say(2, f"{source} failsafe: LAND")
+
+    def inject_fault(self, spec: dict) -> CommandResult:
+        """MAV_CMD_INJECT_FAILURE, forwarded to simbridge as a fault spec (docs/faults.md)."""
+        if self.physics_control is None:
+            return CommandResult(MavResult.FAILED, "Fault: no physics link")
+        try:
+            self.physics_control({"fault": spec})
+        except OSError as exc:
+            return CommandResult(MavResult.FAILED, f"Fault: {exc}")
+        self.say(4, f"Fault injected: {spec}")
+        return CommandResult.ok()
 
     def request_reboot(self) -> None:
         """PREFLIGHT_REBOOT_SHUTDOWN: the loop restarts the autopilot process after the ACK."""

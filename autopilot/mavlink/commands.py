@@ -89,7 +89,8 @@ class CommandDispatcher:
         M.MAV_CMD_NAV_RETURN_TO_LAUNCH, M.MAV_CMD_DO_SET_MODE, M.MAV_CMD_NAV_LOITER_UNLIM,
         M.MAV_CMD_DO_REPOSITION, M.MAV_CMD_DO_SET_HOME, M.MAV_CMD_CONDITION_YAW,
         M.MAV_CMD_DO_CHANGE_SPEED, M.MAV_CMD_MISSION_START, M.MAV_CMD_DO_FLIGHTTERMINATION,
-        M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, M.MAV_CMD_DO_SET_STANDARD_MODE))
+        M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, M.MAV_CMD_DO_SET_STANDARD_MODE,
+        M.MAV_CMD_INJECT_FAILURE))
 
     def __init__(self, vehicle, ctx):
         self.vehicle = vehicle
@@ -122,6 +123,7 @@ class CommandDispatcher:
             M.MAV_CMD_DO_FLIGHTTERMINATION: self._flight_termination,
             M.MAV_CMD_DO_SET_STANDARD_MODE: self._set_standard_mode,
             M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: self._reboot,
+            M.MAV_CMD_INJECT_FAILURE: self._inject_failure,
         }
 
     # -- entry -------------------------------------------------------------------------------
@@ -347,3 +349,49 @@ class CommandDispatcher:
         # p1: 0 reload params.parm, 1 save, 2 reset to defaults (ParamService.storage_command)
         result, reason = self.ctx.params.storage_command(c.p[0])
         return Outcome(result, reason)
+
+    # -- simulation ----------------------------------------------------------------------------
+    def _inject_failure(self, c: Cmd, status, link) -> Outcome:
+        """MAV_CMD_INJECT_FAILURE: p1 FAILURE_UNIT, p2 FAILURE_TYPE, p3 instance (0 all, 1 first).
+
+        Only when SIM_FAULT_ENABLE = 1 (mavlink#1331: "only if specifically enabled"); the fault
+        spec (simbridge.faults, docs/faults.md) goes to `vehicle.inject_fault(spec)`."""
+        store = getattr(self.ctx.params, "params", self.ctx.params)   # ParamService -> store
+        enabled = store.get("SIM_FAULT_ENABLE") if "SIM_FAULT_ENABLE" in store else 0
+        if not enabled:
+            return Outcome(MavResult.DENIED, "Failure injection disabled (SIM_FAULT_ENABLE=0)")
+        unit, ftype, inst = c.p[0], c.p[1], c.p[2]
+        if not (_finite(unit) and _finite(ftype)) or unit != int(unit) or ftype != int(ftype):
+            return Outcome(MavResult.DENIED, "Failure injection: bad unit or type")
+        if _finite(inst) and int(inst) not in (0, 1):
+            return Outcome(MavResult.UNSUPPORTED,
+                           f"Failure injection: no instance {int(inst)} (one of each sensor)")
+        spec = INJECT_FAILURE_SPECS.get((int(unit), int(ftype)))
+        if spec is None:
+            return Outcome(MavResult.UNSUPPORTED,
+                           f"Failure injection: unit {int(unit)} type {int(ftype)} not supported")
+        inject = getattr(self.vehicle, "inject_fault", None)
+        if inject is None:
+            return Outcome(MavResult.UNSUPPORTED, "Failure injection not available")
+        return _from_result(inject({k: {f: list(x) if isinstance(x, list) else x
+                                        for f, x in v.items()} for k, v in spec.items()}))
+
+
+# (FAILURE_UNIT, FAILURE_TYPE) -> simbridge fault spec; everything else is UNSUPPORTED
+_FU_GYRO, _FU_ACCEL, _FU_MAG, _FU_BARO, _FU_GPS = 0, 1, 2, 3, 4
+_FT_OK, _FT_OFF, _FT_GARBAGE, _FT_WRONG = 0, 1, 3, 4
+_GPS_DEGRADED = {"gps": {"mode": "degraded", "noise_scale": 5.0, "fix_type": 2, "satellites": 5}}
+INJECT_FAILURE_SPECS = {
+    (_FU_GPS, _FT_OK): {"gps": {"mode": "ok"}},
+    (_FU_GPS, _FT_OFF): {"gps": {"mode": "lost"}},
+    (_FU_GPS, _FT_WRONG): _GPS_DEGRADED,
+    (_FU_GPS, _FT_GARBAGE): _GPS_DEGRADED,
+    (_FU_MAG, _FT_OK): {"mag": {"clear": True}},
+    (_FU_MAG, _FT_WRONG): {"mag": {"disturbance_gauss": [0.3, 0.0, 0.0], "frame": "body"}},
+    (_FU_BARO, _FT_OK): {"baro": {"clear": True}},
+    (_FU_BARO, _FT_WRONG): {"baro": {"drift_m_per_s": 0.5, "offset_m": 0.0}},
+    (_FU_GYRO, _FT_OK): {"imu": {"gyro_bias_step_rad_s": [0.0, 0.0, 0.0]}},
+    (_FU_GYRO, _FT_WRONG): {"imu": {"gyro_bias_step_rad_s": [0.05, 0.05, 0.05]}},
+    (_FU_ACCEL, _FT_OK): {"imu": {"accel_bias_step_m_s2": [0.0, 0.0, 0.0]}},
+    (_FU_ACCEL, _FT_WRONG): {"imu": {"accel_bias_step_m_s2": [0.5, 0.5, 0.5]}},
+}

@@ -30,7 +30,9 @@ _MISSION_TYPES = MissionService.MESSAGE_TYPES
 class GcsService:
     def __init__(self, urls: list[str], sysid: int, airframe, params, vehicle,
                  wall_clock=time.monotonic, unix_clock=time.time,
-                 missions: MissionStore | None = None, state_dir=None):
+                 missions: MissionStore | None = None, state_dir=None, tlog=None):
+        """`tlog`: an object with `tap(raw_packet, outgoing)` (autopilot.logs.TlogWriter) that
+        every link hands each raw packet sent and received; None: no telemetry log."""
         if not 1 <= int(sysid) <= 254:
             raise ValueError(f"sysid {sysid} must be 1..254")
         self.sysid = int(sysid)
@@ -39,8 +41,10 @@ class GcsService:
         self.ident = Identity(self.sysid, int(airframe.mav_type_id),
                               name=str(getattr(airframe, "name", "pysitl")), wall_time=unix_clock)
         self.links = open_links(list(urls), self.sysid, wall_clock)
+        self.tlog = tlog
         for ln in self.links:
             ln.streams = LinkStreams()
+            ln.tap = tlog.tap if tlog is not None else None
         self.commands = CommandDispatcher(vehicle, self)
         self.params = ParamService(params, self)
         self.status = None

@@ -72,6 +72,9 @@ class Link:
         self.last_gcs_heartbeat_wall: float | None = None
         self.streams = None            # a streams.LinkStreams, attached by GcsService
         self.signing_key: bytes | None = None
+        # tap(raw_packet: bytes, outgoing: bool): sees every packet sent and every valid packet
+        # received (e.g. autopilot.logs.TlogWriter.tap); must not raise
+        self.tap: Callable[[bytes, bool], None] | None = None
 
     # -- signing (autopilot/mavlink/signing.py) ------------------------------------------------
     def set_signing(self, key: bytes | None, timestamp: int, link_id: int) -> None:
@@ -93,7 +96,10 @@ class Link:
             return False
 
     def write(self, buf: bytes) -> None:      # called by pymavlink's MAVLink.send
-        self._write(bytes(buf))
+        buf = bytes(buf)
+        if self.tap is not None:
+            self.tap(buf, True)
+        self._write(buf)
 
     def _write(self, buf: bytes) -> None:
         raise NotImplementedError
@@ -133,6 +139,8 @@ class Link:
                 self.rx_bad += 1
                 continue
             self.rx_msgs += 1
+            if self.tap is not None:
+                self.tap(m.get_msgbuf(), False)
             out.append(m)
 
     @property

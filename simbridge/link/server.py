@@ -6,6 +6,13 @@ arrives after more than `restart_silence_s` of silence: that is an autopilot res
 and physics continues without a reset. Malformed packets are counted and ignored. The physics
 clock advances only when a frame is stepped, never on a timeout.
 
+Control datagrams (docs/faults.md) share the port: a datagram whose first byte is '{' (servo
+packets start with a binary magic) is a JSON object `{"fault": SPEC}`; SPEC is applied to
+`sim.faults` at the current sim time and answered `{"fault_ack": STATE}` (plus `"error"` and the
+unchanged state when SPEC is invalid). A control datagram never steps, never advances the clock
+and leaves the frame state (last frame, cached reply, silence timer) alone; undecodable ones are
+counted in `control_stats` and dropped without an answer.
+
 Waiting: a blocking recv costs ~75 us of wake-up latency, so after each reply the socket is polled
 non-blocking for `spin_s` before falling back to a blocking select with a timeout (which is also
 how `stop()` is noticed).
@@ -17,6 +24,9 @@ import socket
 import sys
 import time
 
+import orjson
+
+from simbridge.faults import FaultError
 from sitl.jsonlink import PacketError, encode_state, unpack_servo
 
 
@@ -40,6 +50,7 @@ class PhysicsServer:
         self.cached: bytes | None = None
         self.busy_s = 0.0       # wall time spent handling frames (step + sensors + encoding)
         self.stats = {"stepped": 0, "duplicates": 0, "refused": 0, "malformed": 0, "restarts": 0}
+        self.control_stats = {"applied": 0, "rejected": 0, "malformed": 0}
         self._stop = False
         self._malformed_logged = -1e9
 
@@ -50,6 +61,8 @@ class PhysicsServer:
     # -- frame rules (no I/O: testable directly) --------------------------------------------
     def handle(self, data: bytes) -> bytes | None:
         """The reply to one datagram, or None when it is dropped."""
+        if data[:1] == b"{":
+            return self.handle_control(data)
         try:
             pkt = unpack_servo(data)
         except PacketError as exc:
@@ -77,6 +90,42 @@ class PhysicsServer:
         self.last_frame, self.last_rx = fc, now
         self.stats["stepped"] += 1
         return self.cached
+
+    def handle_control(self, data: bytes) -> bytes | None:
+        """A JSON control datagram: never steps, never touches the frame state."""
+        try:
+            obj = orjson.loads(data)
+            if not isinstance(obj, dict) or "fault" not in obj:
+                raise ValueError('expected {"fault": {...}}')
+        except ValueError as exc:           # orjson.JSONDecodeError is a ValueError
+            n = self.control_stats["malformed"] = self.control_stats["malformed"] + 1
+            now = time.monotonic()
+            if now - self._malformed_logged > 5.0:
+                self._malformed_logged = now
+                self.log(f"ignoring malformed control datagram ({exc}); {n} so far")
+            return None
+        faults = getattr(self.sim, "faults", None)
+        reply: dict = {}
+        if faults is None:
+            self.control_stats["rejected"] += 1
+            reply["error"] = "this simulator has no fault injection"
+            reply["fault_ack"] = {}
+        else:
+            try:
+                faults.apply(obj["fault"], self.sim.time_s)
+                self.control_stats["applied"] += 1
+                self.log(f"fault at t={self.sim.time_s:.3f} s: {orjson.dumps(obj['fault']).decode()}"
+                         f"; active: {', '.join(faults.active()) or 'none'}")
+            except FaultError as exc:
+                self.control_stats["rejected"] += 1
+                reply["error"] = str(exc)
+            except Exception as exc:            # a bug must not stop the physics
+                self.control_stats["rejected"] += 1
+                reply["error"] = f"internal error: {exc!r}"[:200]
+            state = faults.to_dict()
+            state["time_s"] = self.sim.time_s
+            reply["fault_ack"] = state
+        return b"\n" + orjson.dumps(reply) + b"\n"
 
     def _malformed(self, exc: Exception) -> None:
         self.stats["malformed"] += 1

@@ -1,4 +1,8 @@
-"""Barometer: ISA pressure at the (noisy) altitude AMSL, at baro_rate_hz."""
+"""Barometer: ISA pressure at the (noisy) altitude AMSL, at baro_rate_hz.
+
+Fault (simbridge.faults): the altitude error offset_m + drift_m_per_s (t - since_s) is added to the
+noisy altitude before the pressure is computed (temperature unaffected).
+"""
 from __future__ import annotations
 
 from simbridge.environment import atmosphere
@@ -10,6 +14,7 @@ class Baro:
         self._n = normals
         self.noise_m = sensors.get("baro_noise_m", 0.0)
         self.schedule = RateSchedule(sensors.get("baro_rate_hz", 50.0))
+        self.faults = None            # simbridge.faults.FaultState (set by the Simulator)
 
     def reset(self) -> None:
         self.schedule.reset()
@@ -18,6 +23,9 @@ class Baro:
         if not self.schedule.due(t):
             return None
         alt = alt_amsl_m + self.noise_m * self._n()
+        f = self.faults.baro if self.faults is not None else None
+        if f is not None:
+            alt += f.error_m(t)
         return {"pressure_pa": atmosphere.pressure_pa(alt),
                 "temperature_c": atmosphere.temperature_k(alt_amsl_m) - 273.15,
                 "alt_m": alt}

@@ -4,6 +4,8 @@ A sample taken at t (noisy NED position and velocity, white noise per axis) is c
 lat/lon/alt with sitl.geo.ned_to_geodetic from the home origin and delivered in the first frame
 at or after t + latency, with time_s = t (time of validity). 3D fix, 12 satellites;
 eph/epv report the configured 1-sigma horizontal/vertical noise.
+Faults (simbridge.faults, `self.faults`): lost = nothing taken is queued and nothing queued is
+delivered; degraded = the same draws scaled by noise_scale, the configured fix type/satellites.
 """
 from __future__ import annotations
 
@@ -23,6 +25,7 @@ class Gps:
         self.noise_vel = sensors.get("gps_vel_noise_m_s", 0.0)
         self.schedule = RateSchedule(sensors.get("gps_rate_hz", 5.0))
         self._queue: deque = deque()
+        self.faults = None            # simbridge.faults.FaultState (set by the Simulator)
 
     def reset(self) -> None:
         self.schedule.reset()
@@ -30,17 +33,25 @@ class Gps:
 
     def sample(self, t: float, pos_ned, vel_ned) -> dict | None:
         """Take a sample if one is due; return the newest fix whose delivery time has come."""
+        f = self.faults.gps if self.faults is not None else None
         if self.schedule.due(t):
             n, sh, sv, svel = self._n, self.noise_h, self.noise_v, self.noise_vel
+            fix_type, sats = 3, 12
+            if f is not None and f.mode == "degraded":
+                k = f.noise_scale
+                sh, sv, svel, fix_type, sats = k * sh, k * sv, k * svel, f.fix_type, f.satellites
             lat, lon, alt = ned_to_geodetic(self.home, pos_ned[0] + sh * n(),
                                             pos_ned[1] + sh * n(), pos_ned[2] + sv * n())
             fix = {"time_s": t, "lat_deg": lat, "lon_deg": lon, "alt_amsl_m": alt,
                    "vel_ned_m_s": [vel_ned[0] + svel * n(), vel_ned[1] + svel * n(),
                                    vel_ned[2] + svel * n()],
-                   "fix_type": 3, "satellites": 12, "eph_m": sh, "epv_m": sv}
-            self._queue.append((t + self.latency, fix))
+                   "fix_type": fix_type, "satellites": sats, "eph_m": sh, "epv_m": sv}
+            if f is None or f.mode != "lost":
+                self._queue.append((t + self.latency, fix))
         out = None
         q = self._queue
         while q and q[0][0] <= t + 1e-9:
             out = q.popleft()[1]
+        if f is not None and f.mode == "lost":
+            return None
         return out

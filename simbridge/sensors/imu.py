@@ -3,6 +3,7 @@
 Each sample (one per frame) adds white noise (std gyro_noise / accel_noise per sample) and a bias:
 a seeded constant (std gyro_bias / accel_bias) plus a slow random walk whose density is
 bias / sqrt(3600 s), i.e. the bias wanders by about its own size in an hour.
+Fault (simbridge.faults): gyro/accel bias steps added to the outputs while the fault is set.
 """
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ class Imu:
         self.accel_bias0 = sensors.get("accel_bias_m_s2", 0.0)
         self.gyro_rw = sensors.get("gyro_bias_rw_rad_s_sqrt_s", self.gyro_bias0 / 60.0)
         self.accel_rw = sensors.get("accel_bias_rw_m_s2_sqrt_s", self.accel_bias0 / 60.0)
+        self.faults = None            # simbridge.faults.FaultState (set by the Simulator)
         self.reset()
 
     def reset(self) -> None:
@@ -37,7 +39,13 @@ class Imu:
         ab[0] += sa * r[3]
         ab[1] += sa * r[4]
         ab[2] += sa * r[5]
-        return ([gyro[0] + gb[0] + gn * r[6], gyro[1] + gb[1] + gn * r[7],
-                 gyro[2] + gb[2] + gn * r[8]],
-                [accel[0] + ab[0] + an * r[9], accel[1] + ab[1] + an * r[10],
-                 accel[2] + ab[2] + an * r[11]])
+        g = [gyro[0] + gb[0] + gn * r[6], gyro[1] + gb[1] + gn * r[7],
+             gyro[2] + gb[2] + gn * r[8]]
+        a = [accel[0] + ab[0] + an * r[9], accel[1] + ab[1] + an * r[10],
+             accel[2] + ab[2] + an * r[11]]
+        f = self.faults.imu if self.faults is not None else None
+        if f is not None:
+            sg3, sa3 = f.gyro_bias_step_rad_s, f.accel_bias_step_m_s2
+            g = [g[0] + sg3[0], g[1] + sg3[1], g[2] + sg3[2]]
+            a = [a[0] + sa3[0], a[1] + sa3[1], a[2] + sa3[2]]
+        return g, a

@@ -1,4 +1,8 @@
-"""Magnetometer: field in body axes R^T B_ned plus white noise [gauss], at mag_rate_hz."""
+"""Magnetometer: field in body axes R^T B_ned plus white noise [gauss], at mag_rate_hz.
+
+Fault (simbridge.faults): disturbance_gauss added in body axes (frame "body") or to the NED field
+before the rotation (frame "earth").
+"""
 from __future__ import annotations
 
 from simbridge.sensors.noise import RateSchedule
@@ -10,6 +14,7 @@ class Mag:
         self.field = tuple(float(x) for x in field_ned_gauss)
         self.noise = sensors.get("mag_noise_gauss", 0.0)
         self.schedule = RateSchedule(sensors.get("mag_rate_hz", 100.0))
+        self.faults = None            # simbridge.faults.FaultState (set by the Simulator)
 
     def reset(self) -> None:
         self.schedule.reset()
@@ -20,6 +25,16 @@ class Mag:
             return None
         bn, be, bd = self.field
         s, n = self.noise, self._n
-        return [r[0] * bn + r[3] * be + r[6] * bd + s * n(),
-                r[1] * bn + r[4] * be + r[7] * bd + s * n(),
-                r[2] * bn + r[5] * be + r[8] * bd + s * n()]
+        f = self.faults.mag if self.faults is not None else None
+        if f is not None and f.frame == "earth":
+            dn, de, dd = f.disturbance_gauss
+            bn, be, bd = bn + dn, be + de, bd + dd
+        out = [r[0] * bn + r[3] * be + r[6] * bd + s * n(),
+               r[1] * bn + r[4] * be + r[7] * bd + s * n(),
+               r[2] * bn + r[5] * be + r[8] * bd + s * n()]
+        if f is not None and f.frame == "body":
+            dx, dy, dz = f.disturbance_gauss
+            out[0] += dx
+            out[1] += dy
+            out[2] += dz
+        return out

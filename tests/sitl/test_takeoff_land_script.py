@@ -15,7 +15,8 @@ def test_takeoff_hover_fly_land(tmp_path, speedup):
     try:
         r = subprocess.run([sys.executable, str(REPO / "gcs_scripts" / "takeoff_land.py"),
                             "--connect", f"udpin:127.0.0.1:{s.gcs_port}", "--alt", "10",
-                            "--hold", "10", "--distance", "50", "--tolerance", "0.2"],
+                            "--hold", "10", "--distance", "50", "--tolerance", "0.2",
+                            "--estimator", "truth"],
                            capture_output=True, text=True, timeout=240)
         print(r.stdout)
         assert r.returncode == 0, r.stdout + r.stderr + s.output()

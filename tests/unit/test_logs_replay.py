@@ -1,0 +1,48 @@
+"""Replay: the recorded sensor log reproduces the logged estimates bit for bit."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from autopilot.app.offline import OfflineLoop
+from autopilot.estimation.complementary import ComplementaryEstimator
+from autopilot.estimation.truth import TruthEstimator
+from autopilot.logs import open_logs, read_flight_log, replay_estimator
+from autopilot.logs.replay import OfflineRecorder
+from autopilot.vehicle_api import CopterMode
+from sitl.airframe import load_airframe
+
+
+def fly(tmp_path, params, seconds_pre=2.0, seconds_flight=4.0):
+    L = OfflineLoop(load_airframe("os4"), params=params)
+    logs = open_logs(tmp_path, meta={"airframe": "os4", "estimator": L.ap.estimator.name})
+    rec = OfflineRecorder(L, logs)
+    rec.run_for(seconds_pre)
+    c = L.commander
+    assert c.set_mode(CopterMode.GUIDED).result == 0
+    assert c.arm().result == 0, c.prearm_failures()
+    assert c.takeoff(3.0).result == 0
+    rec.run_for(seconds_flight)
+    rec.detach()
+    logs.close()
+    return L, logs
+
+
+@pytest.mark.parametrize("params,factory", [
+    ({"AHRS_EKF_TYPE": 10}, lambda L: TruthEstimator()),
+    ({"AHRS_EKF_TYPE": 0}, lambda L: ComplementaryEstimator(L.ap.origin, L.ap.params)),
+])
+def test_replay_is_bit_identical(tmp_path, params, factory):
+    L, logs = fly(tmp_path, params)
+    assert type(factory(L)).__name__ == type(L.ap.estimator).__name__
+    _, r = read_flight_log(logs.paths()["flight"])
+    ests = replay_estimator(logs.paths()["sensors"], lambda: factory(L))
+    assert len(ests) == len(r) == 1500
+    assert r["armed"][-1] and r["est_pos"][-1][2] < -1.0        # it flew
+    for field, attr in (("est_pos", "pos_ned_m"), ("est_vel", "vel_ned_m_s"),
+                        ("est_q", "q_ned_frd"), ("est_omega", "omega_frd_rad_s"),
+                        ("est_acc", "accel_ned_m_s2")):
+        replayed = np.array([getattr(e, attr) for e in ests])
+        assert replayed.tobytes() == np.ascontiguousarray(r[field]).tobytes(), field
+    assert np.array_equal([e.time_s for e in ests], r["time_s"])
+    assert [e.valid_position for e in ests] == r["est_valid_pos"].tolist()
