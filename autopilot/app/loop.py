@@ -80,7 +80,8 @@ class Autopilot:
         self.missions = MissionStore(opts.state_dir)
         self.commander = Commander(airframe, self.params, origin, self.estimator.name,
                                    missions=self.missions)
-        self.commander.estimator_report = self.estimator.report
+        self.commander.estimator_report = self._estimator_report
+        self._report_cache = (-1.0, None)
         self.params.on_change(self._param_changed)
         from autopilot.logs import open_logs
         self.logs = open_logs(opts.state_dir, meta={"airframe": str(getattr(airframe, "name", "")),
@@ -125,8 +126,18 @@ class Autopilot:
         elif name == "AHRS_EKF_TYPE" and not self.commander.armed:
             self.estimator = make_estimator(self.params, self.origin)
             self.commander.estimator_name = self.estimator.name
-            self.commander.estimator_report = self.estimator.report
+            self._report_cache = (-1.0, None)
             self.commander.say(6, f"Estimator: {self.estimator.name}")
+
+    def _estimator_report(self) -> dict:
+        """Estimator.report() at most at 10 Hz of sim time (telemetry needs no more; the EKF's
+        report costs several microseconds)."""
+        t, rep_ = self._report_cache
+        now = self.commander.time_s
+        if rep_ is None or now - t >= 0.1 or now < t:
+            rep_ = self.estimator.report()
+            self._report_cache = (now, rep_)
+        return rep_
 
     # ---------------------------------------------------------------- one step
     def step(self, frame: SensorFrame) -> ActuatorCommand:

@@ -42,6 +42,27 @@ STICK_TIMEOUT_WALL_S = 1.0
 ACCEL_LEAD_S = 0.15           # jerk lead on the acceleration feed-forward (attitude loop lag)
 
 
+def _sensor_health(fence_on: bool, breached: bool, have_frame: bool, have_baro: bool,
+                   gps_3d: bool, ahrs_ok: bool, prearm_ok: bool) -> SensorHealth:
+    """SYS_STATUS sensor sets (present = enabled) for one combination of conditions."""
+    present = {"GYRO", "ACCEL", "MAG", "ABS_PRESSURE", "GPS", "MOTOR_OUTPUTS", "BATTERY", "AHRS",
+               "PREARM_CHECK"}
+    if fence_on:
+        present.add("GEOFENCE")
+    healthy = set() if breached else {"GEOFENCE"}        # ArduPilot: set unless breached
+    if have_frame:
+        healthy |= {"GYRO", "ACCEL", "MOTOR_OUTPUTS", "BATTERY", "MAG"}
+        if have_baro:
+            healthy.add("ABS_PRESSURE")
+    if gps_3d:
+        healthy.add("GPS")
+    if ahrs_ok:
+        healthy.add("AHRS")
+    if prearm_ok:
+        healthy.add("PREARM_CHECK")
+    return SensorHealth(frozenset(present), frozenset(present), frozenset(healthy))
+
+
 def _finite(*v) -> bool:
     return all(isinstance(x, (int, float)) and math.isfinite(x) for x in v)
 
@@ -97,6 +118,7 @@ class Commander:
             self.fence = gf.build_fence(missions.items(1), origin)
             missions.on_change(self._plan_changed)
         self.fs = FailsafeState()
+        self._health_cache: dict[tuple, SensorHealth] = {}
         self.reboot_requested = False
         self.estimator_report = lambda: None        # set by the loop: Estimator.report
         self.physics_control = None                  # set by the loop: PhysicsLink.send_control
@@ -378,22 +400,13 @@ class Commander:
         est = self.est or Estimate(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0),
                                    (0.0, 0.0, 0.0), valid_attitude=False, valid_position=False)
         fails = tuple(self.prearm_failures())
-        present = {"GYRO", "ACCEL", "MAG", "ABS_PRESSURE", "GPS", "MOTOR_OUTPUTS", "BATTERY", "AHRS",
-                   "PREARM_CHECK"}
-        if int(self._opt("FENCE_ENABLE", 0)):
-            present.add("GEOFENCE")
-        healthy = set() if self.fs.fence_breach else {"GEOFENCE"}   # ArduPilot: set unless breached
-        if self.frame is not None:
-            healthy |= {"GYRO", "ACCEL", "MOTOR_OUTPUTS", "BATTERY"}
-            if self.baro[0] is not None:
-                healthy.add("ABS_PRESSURE")
-            healthy.add("MAG")
-        if self.last_gps is not None and self.last_gps.fix_type >= 3:
-            healthy.add("GPS")
-        if self.est_health.get("attitude"):
-            healthy.add("AHRS")
-        if not fails:
-            healthy.add("PREARM_CHECK")
+        key = (bool(int(self._opt("FENCE_ENABLE", 0))), bool(self.fs.fence_breach),
+               self.frame is not None, self.baro[0] is not None,
+               self.last_gps is not None and self.last_gps.fix_type >= 3,
+               bool(self.est_health.get("attitude")), not fails)
+        sensors = self._health_cache.get(key)
+        if sensors is None:
+            sensors = self._health_cache[key] = _sensor_health(*key)
         fs = self.frame
         bat_v = fs.battery_voltage_v if fs else 0.0
         bat = self.af.battery
@@ -415,7 +428,7 @@ class Commander:
             battery_voltage_v=bat_v, battery_current_a=fs.battery_current_a if fs else 0.0,
             battery_remaining_pct=remaining, battery_consumed_mah=self._consumed_mah,
             throttle_pct=self.throttle_pct, rotor_speed_rad_s=self.last_rotor, pwm_us=self.last_pwm,
-            sensors=SensorHealth(frozenset(present), frozenset(present), frozenset(healthy)),
+            sensors=sensors,
             prearm_ok=not fails, prearm_failures=fails,
             target_pos_ned_m=tuple(self.shaper.goal) if self.armed else None,
             mission_seq=min(self.mission.seq, max(0, len(self.mission.items) - 1)),

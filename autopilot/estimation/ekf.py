@@ -132,6 +132,10 @@ def _finite3(v) -> bool:
     return s - s == 0.0
 
 
+MAG_FUSE_PERIOD_S = 0.1      # magnetometer heading fusion at 10 Hz
+MAG_NOISE_SCALE = 0.1        # variance of one 10 Hz fusion vs the 100 Hz samples it stands for
+
+
 class EkfEstimator(Estimator):
     name = "ekf"
 
@@ -175,6 +179,7 @@ class EkfEstimator(Estimator):
         self._t_align = math.inf
         self._acc_sum = [0.0, 0.0, 0.0, 0]
         self._t_last: float | None = None
+        self._t_mag_fused = -math.inf
         self._p = [0.0, 0.0, 0.0]
         self._v = [0.0, 0.0, 0.0]
         self._q = (1.0, 0.0, 0.0, 0.0)
@@ -596,7 +601,8 @@ class EkfEstimator(Estimator):
         # count the current tilt uncertainty as extra (decorrelated) measurement noise
         k = md / mh2
         P = self.P
-        rr = (self.mag_noise * self.mag_noise / mh2
+        # one fusion stands for the MAG_FUSE_PERIOD_S of samples it replaces (~10 at 100 Hz)
+        rr = (self.mag_noise * self.mag_noise / mh2 * MAG_NOISE_SCALE
               + k * k * (mn * mn * P[A0, A0] + me * me * P[A0 + 1, A0 + 1]))
         ratio = self._fuse_att_row(tth * cps, tth * sps, 1.0, -err, rr)
         if ratio < 0.0:
@@ -687,7 +693,8 @@ class EkfEstimator(Estimator):
                 self._t_last = t
         # --- aiding
         m = frame.mag_frd_gauss
-        if m is not None:
+        if m is not None and t - self._t_mag_fused >= MAG_FUSE_PERIOD_S:
+            self._t_mag_fused = t          # heading needs no 100 Hz: fuse at 10 Hz (cost)
             self._mag(m)
         ba_ = frame.baro_alt_m
         if ba_ is not None and ba_ - ba_ == 0.0:
