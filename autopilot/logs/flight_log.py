@@ -24,6 +24,8 @@ import sys
 import time
 from pathlib import Path
 
+from autopilot.logs.writer import SafeWriter
+
 import numpy as np
 
 FORMAT_NAME = "pysitl-flight-log"
@@ -293,28 +295,16 @@ class FlightLog:
                 self._warn(f"flight log close failed: {exc}")
 
 
-class SensorLog:
+class SensorLog(SafeWriter):
     """The physics' JSON state lines, verbatim, one per line (input of replay.py)."""
+    label = "sensor log"
 
     def __init__(self, path, clock=time.time, buffer_bytes: int = 1 << 20):
         self.path = Path(path)
         self.clock = clock
         self.lines = 0
-        self.warnings: list[str] = []
         self._last_flush = clock()
-        try:
-            self._f = open(self.path, "wb", buffering=buffer_bytes)
-        except OSError as exc:
-            self._f = None
-            self._warn(f"sensor log disabled: cannot open {self.path}: {exc}")
-
-    @property
-    def enabled(self) -> bool:
-        return self._f is not None
-
-    def _warn(self, text: str) -> None:
-        self.warnings.append(text)
-        print(f"autopilot: {text}", file=sys.stderr)
+        self._open(self.path, buffer_bytes)
 
     def line(self, raw, now: float | None = None) -> None:
         """`raw`: the datagram bytes (ArduPilot framing b"\\n{...}\\n" or junk before it)."""
@@ -334,30 +324,6 @@ class SensorLog:
                 f.flush()
         except Exception as exc:
             self._disable(f"sensor log disabled after write error: {exc}")
-
-    def flush(self) -> None:
-        if self._f is not None:
-            try:
-                self._f.flush()
-            except Exception as exc:
-                self._disable(f"sensor log disabled after flush error: {exc}")
-
-    def _disable(self, text: str) -> None:
-        f, self._f = self._f, None
-        self._warn(text)
-        try:
-            if f is not None:
-                f.close()
-        except Exception:
-            pass
-
-    def close(self) -> None:
-        f, self._f = self._f, None
-        if f is not None:
-            try:
-                f.close()
-            except Exception as exc:
-                self._warn(f"sensor log close failed: {exc}")
 
 
 # ------------------------------------------------------------------------------------ reading

@@ -12,36 +12,24 @@ warning - nothing here ever raises into the caller.
 from __future__ import annotations
 
 import struct
-import sys
 import time
 from pathlib import Path
 
+from autopilot.logs.writer import FLUSH_EVERY_S, SafeWriter
+
 _TS = struct.Struct(">Q")
-FLUSH_EVERY_S = 1.0
 
 
-class TlogWriter:
+class TlogWriter(SafeWriter):
     """`tap(buf, outgoing)` is the hook the MAVLink links call for every raw packet."""
+    label = "tlog"
 
     def __init__(self, path, clock=time.time, buffer_bytes: int = 256 * 1024):
         self.path = Path(path)
         self.clock = clock
         self.packets = 0
-        self.warnings: list[str] = []
         self._last_flush = 0.0
-        try:
-            self._f = open(self.path, "wb", buffering=buffer_bytes)
-        except OSError as exc:
-            self._f = None
-            self._warn(f"tlog disabled: cannot open {self.path}: {exc}")
-
-    @property
-    def enabled(self) -> bool:
-        return self._f is not None
-
-    def _warn(self, text: str) -> None:
-        self.warnings.append(text)
-        print(f"autopilot: {text}", file=sys.stderr)
+        self._open(self.path, buffer_bytes)
 
     def tap(self, buf, outgoing: bool = True) -> None:
         """Log one raw MAVLink packet (bytes-like). Never raises."""
@@ -60,30 +48,6 @@ class TlogWriter:
             self._disable(f"tlog disabled after write error: {exc}")
 
     write_packet = tap
-
-    def flush(self) -> None:
-        if self._f is not None:
-            try:
-                self._f.flush()
-            except Exception as exc:
-                self._disable(f"tlog disabled after flush error: {exc}")
-
-    def _disable(self, text: str) -> None:
-        f, self._f = self._f, None
-        self._warn(text)
-        try:
-            if f is not None:
-                f.close()
-        except Exception:
-            pass
-
-    def close(self) -> None:
-        f, self._f = self._f, None
-        if f is not None:
-            try:
-                f.close()
-            except Exception as exc:
-                self._warn(f"tlog close failed: {exc}")
 
 
 def read_tlog(path):

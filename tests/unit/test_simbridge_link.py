@@ -4,10 +4,8 @@ from __future__ import annotations
 import os
 import re
 import signal
-import socket
 import subprocess
 import sys
-import threading
 import time
 
 import pytest
@@ -16,37 +14,11 @@ from sitl.airframe import load_airframe
 from sitl.jsonlink import MAGIC_16, MAGIC_32, MAGIC_FLOAT16, decode_state, pack_servo
 from simbridge.link.server import PhysicsServer
 from simbridge.simulator import Simulator
+from tests.unit.simbridge_link_fixtures import client, exchange, server  # noqa: F401
 
 PWM = [1100.0, 1100.0, 1100.0, 1100.0]
 
 
-@pytest.fixture()
-def server():
-    srv = PhysicsServer(Simulator(load_airframe("os4")), "127.0.0.1", 0, logger=lambda m: None)
-    th = threading.Thread(target=srv.serve_forever, kwargs={"poll_timeout_s": 0.05}, daemon=True)
-    th.start()
-    yield srv
-    srv.stop()
-    th.join(2.0)
-    srv.close()
-    assert not th.is_alive()
-
-
-@pytest.fixture()
-def client():
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.settimeout(1.0)
-    yield s
-    s.close()
-
-
-def exchange(client, addr, data, timeout=1.0):
-    client.settimeout(timeout)
-    client.sendto(data, addr)
-    try:
-        return client.recv(65536)
-    except socket.timeout:
-        return None
 
 
 def test_reply_keys_and_frame_rules(server, client):
