@@ -14,7 +14,6 @@ ground), then MISSION_CURRENT / MISSION_ITEM_REACHED are printed until the missi
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import time

@@ -31,7 +31,6 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass
 
-import numpy as np
 import orjson
 
 MAGIC_16 = 18458

@@ -163,3 +163,18 @@ def test_controller_drag_model_matches_the_physics():
     v_frd = rotate_frd_to_ned((w, -x, -y, -z), v_ned)
     expect = rotate_frd_to_ned(q, body_drag(*c, *v_frd))
     assert body_drag_ned(q, v_ned, c) == pytest.approx(expect, abs=1e-12)
+
+
+def test_x_layout_flies_the_same_way():
+    """os4x (rotors at 45 degrees, ArduPilot X order) through the same geometry-built mixer."""
+    L = OfflineLoop(load_airframe("os4x"))
+    L.run_for(0.5)
+    c = L.commander
+    c.set_mode(CopterMode.GUIDED)
+    c.arm()
+    c.takeoff(10.0)
+    L.run_for(12.0)
+    z = c.home_ned[2] - 10.0
+    c.set_guided_target((30.0, 20.0, z), None, None, None, None)
+    f = L.run_for(20.0)
+    assert math.dist(f.pos_ned_m, (30.0, 20.0, z)) < 0.05
