@@ -105,8 +105,8 @@ def main() -> int:
         print(f"autopilot loop over the whole run (boot, take-off, hover): {p['frames']} frames at "
               f"{p['frame_rate_hz']} Hz, {wall:.1f} us wall per frame = "
               f"{1e6 / wall / p['frame_rate_hz']:.1f}x real time")
-        print("  stage        us/frame  (physics = waiting for simbridge's answer; gcs runs while"
-              " simbridge steps, so it overlaps the wait)")
+        print("  stage        us/frame  (physics = waiting for simbridge's answer; overlap = MAVLink"
+              " links and log writing, done while simbridge steps)")
         for k, v in sorted(per.items(), key=lambda kv: -kv[1]):
             print(f"  {k:11s} {v:8.1f}")
     sim_log.close()

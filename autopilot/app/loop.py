@@ -32,7 +32,8 @@ from autopilot.types import ActuatorCommand, SensorFrame
 from sitl.airframe import Airframe
 from sitl.geo import GeoOrigin
 
-STAGES = ("physics", "parse", "estimator", "commander", "controller", "allocator", "gcs", "pacing")
+STAGES = ("physics", "parse", "estimator", "commander", "controller", "allocator", "overlap",
+          "pacing")
 
 
 def make_estimator(params, origin: GeoOrigin):
@@ -101,6 +102,10 @@ class Autopilot:
         self.prof = {k: 0.0 for k in STAGES}
         self.frames = 0
         self.reboot = False
+        self._defer_logs = False
+        self._pending_log = None
+        self._pending_raw = b""
+        self._gcs_now = False
         self._gcs_dt = 0.0
         self._stop = False
         self._events = None
@@ -160,8 +165,12 @@ class Autopilot:
         else:
             out = self.allocator.allocate(wrench, est, armed)
             self.controller.report_saturation(out.saturated)
-        self.logs.frame(frame, est, sp, wrench, out, self.commander.mode, armed,
-                        self.controller.last_attitude_target, self.estimator)
+        rec = (frame, est, sp, wrench, out, self.commander.mode, armed,
+               self.controller.last_attitude_target, self.estimator)
+        if self._defer_logs:
+            self._pending_log = rec          # written while the physics steps (run())
+        else:
+            self.logs.frame(*rec)
         t4 = pc()
         prof["estimator"] += t1 - t0
         prof["commander"] += t2 - t1
@@ -173,11 +182,18 @@ class Autopilot:
         return out
 
     # ---------------------------------------------------------------- main loop
-    def _service_gcs_timed(self) -> None:
+    def _overlap(self) -> None:
+        """Work done right after a frame is sent, while simbridge steps on the other core:
+        the previous frame's log records and, every few frames, the MAVLink links."""
         t0 = time.perf_counter()
-        self._service_gcs()
+        rec, self._pending_log = self._pending_log, None
+        if rec is not None:
+            self.logs.sensor_line(self._pending_raw)
+            self.logs.frame(*rec)
+        if self._gcs_now:
+            self._service_gcs()
         self._gcs_dt = time.perf_counter() - t0
-        self.prof["gcs"] += self._gcs_dt
+        self.prof["overlap"] += self._gcs_dt
 
     def _wait_hook(self) -> bool:
         self._service_gcs()
@@ -208,24 +224,25 @@ class Autopilot:
         prof = self.prof
         speed = self.opts.speedup
         self._loop_t0 = pc()
+        self._defer_logs = True
         wall0 = None
         sim0 = 0.0
         gcs_every = max(1, self.frame_rate // 60)    # ~60 Hz of sim time (and of wall time at 1x)
         try:
             while not self._stop:
                 ta = pc()
-                gcs_now = self.frames % gcs_every == 0
+                self._gcs_now = self.frames % gcs_every == 0
                 try:
                     state = link.exchange(self.out.pwm_us, on_wait=self._wait_hook,
                                           give_up_s=self.opts.physics_timeout_s,
-                                          overlap=self._service_gcs_timed if gcs_now else None)
+                                          overlap=self._overlap)
                 except PhysicsLinkTimeout as exc:
                     if self._stop:
                         break
                     print(f"autopilot: {exc}", file=sys.stderr)
                     return 3
                 tb = pc()
-                self.logs.sensor_line(link.last_raw)
+                self._pending_raw = link.last_raw
                 try:
                     frame = parse_state(state, link.frame_count)
                 except StateLineError as exc:
@@ -267,6 +284,9 @@ class Autopilot:
                 self.write_profile(self.opts.profile_out)
             if self._events:
                 self._events.close()
+            if self._pending_log is not None:
+                self.logs.sensor_line(self._pending_raw)
+                self.logs.frame(*self._pending_log)
             self.logs.close()
         return 0
 

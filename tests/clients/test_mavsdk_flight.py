@@ -131,7 +131,9 @@ def test_offboard_position_ned_moves_10_m_and_stops_in_hold(drone):
     drone.wait(lambda: drone.telemetry.flight_mode() == FlightMode.HOLD, "HOLD after stop",
                wall_s=10)
     # MAVSDK 4 puts an ArduCopter into BRAKE for "Hold" (observed); older cores used LOITER
-    assert drone.obs.mode() in (COPTER_BRAKE, COPTER_LOITER)
+    # (the observer listens on another link: its heartbeat may arrive a moment after MAVSDK's)
+    drone.wait(lambda: drone.obs.mode() in (COPTER_BRAKE, COPTER_LOITER), "BRAKE/LOITER seen by"
+               " the observer", wall_s=5)
     drone.wait(lambda: math.dist(drone.obs.ned(), target) < 1.0, "holding position", sim_s=3)
     drone.action.land()
     drone.wait(lambda: _on_ground_disarmed(drone), "landed", sim_s=60)
