@@ -52,6 +52,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="where parameters, missions and logs persist (default ./sitl-state/<airframe>-<N>)")
     ap.add_argument("--seed", type=int, default=0, help="seed of every random process in the physics")
     ap.add_argument("--wind", default=None, metavar="N,E,D", help="steady wind, m/s NED")
+    ap.add_argument("--fault", action="append", default=[], metavar="SPEC@T",
+                    help="scripted sensor fault for simbridge, e.g. gps.mode=lost@30 "
+                         "(repeatable; grammar in docs/faults.md)")
     return ap
 
 
@@ -114,7 +117,9 @@ def main(argv=None) -> int:
     sim_cmd = [py, "-m", "simbridge.cli", "--airframe", args.airframe, "--instance",
                str(args.instance), "--port", str(port), f"--home={home_s}", "--seed", str(args.seed)]
     if args.wind:
-        sim_cmd += ["--wind", args.wind]
+        sim_cmd += [f"--wind={args.wind}"]       # "=": a negative first component is no flag
+    for spec in args.fault:
+        sim_cmd += [f"--fault={spec}"]
     ap_cmd = [py, "-m", "autopilot.cli", "--airframe", args.airframe, "--instance",
               str(args.instance), "--speedup", repr(args.speedup), f"--home={home_s}",
               "--physics", f"127.0.0.1:{port}", "--state-dir", str(state_dir),

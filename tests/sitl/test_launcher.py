@@ -100,3 +100,19 @@ def test_speedup_paces_simulated_time(tmp_path, sitl_factory, speedup):
         g.pump(0.1)
     ratio = (g.t_sim - t_sim0) / (time.monotonic() - t_wall0)
     assert ratio == pytest.approx(speedup, rel=0.15)
+
+
+def test_scripted_fault_reaches_simbridge(tmp_path, sitl_factory):
+    """sitl --fault passes scripted faults to simbridge: GPS lost from t = 0 means no fix."""
+    s, g = sitl_factory(speedup=0, extra=("--fault", "gps.mode=lost@0"))
+    g.pump(1.0)
+    g.wait(lambda: "GPS_RAW_INT" in g.last, what="GPS_RAW_INT")
+    t0 = g.t_sim
+    g.wait(lambda: g.t_sim - t0 > 5.0, what="5 s of sim time")
+    assert g.last["GPS_RAW_INT"].fix_type < 3
+
+
+def test_negative_wind_is_passed_through(tmp_path, sitl_factory):
+    s, g = sitl_factory(speedup=0, extra=("--wind=-3,0,0",))     # "=" for a leading minus
+    g.pump(0.5)
+    assert s.proc.poll() is None
