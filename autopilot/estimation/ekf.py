@@ -37,6 +37,7 @@ import math
 import numpy as np
 
 from autopilot.estimation.base import Estimator
+from autopilot.estimation.quat import rotation_tuple
 from autopilot.types import Estimate, SensorFrame
 from sitl.geo import GeoOrigin, geodetic_to_ned
 
@@ -282,11 +283,7 @@ class EkfEstimator(Estimator):
             n = -n
         w, x, y, z = w * n, x * n, y * n, z * n
         self._q = (w, x, y, z)
-        xx, yy, zz = x * x, y * y, z * z
-        xy, xz, yz, wx, wy, wz = x * y, x * z, y * z, w * x, w * y, w * z
-        self._R = (1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy),
-                   2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx),
-                   2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy))
+        self._R = rotation_tuple(w, x, y, z)
 
     def _try_align(self, frame: SensorFrame) -> None:
         t = frame.time_s
