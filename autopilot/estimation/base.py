@@ -1,9 +1,24 @@
 """Estimator interface: one SensorFrame in, one Estimate out, per lockstep frame."""
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 
 from autopilot.types import Estimate, SensorFrame
+
+
+def param_or_default(params, name: str, defaults: dict) -> float:
+    """A finite number from a parameter store (or dict) for `name`, else `defaults[name]`
+    (estimators work with stores that do not know their parameters yet, and with None)."""
+    if params is not None:
+        try:
+            if name in params:
+                v = float(params[name])
+                if math.isfinite(v):
+                    return v
+        except (TypeError, ValueError, KeyError):
+            pass
+    return defaults[name]
 
 
 class Estimator(ABC):

@@ -28,7 +28,7 @@ import math
 from collections import deque
 
 from autopilot.control.attitude_math import euler_to_quat
-from autopilot.estimation.base import Estimator
+from autopilot.estimation.base import Estimator, param_or_default
 from autopilot.estimation.quat import rotation_tuple
 from autopilot.types import Estimate, SensorFrame
 from sitl.geo import GeoOrigin, geodetic_to_ned
@@ -67,15 +67,7 @@ _HIST_LEN = 1024            # predicted-state history (frames); ~1 s at 1 kHz
 
 
 def _param(params, name: str) -> float:
-    if params is not None:
-        try:
-            if name in params:
-                v = float(params[name])
-                if math.isfinite(v):
-                    return v
-        except (TypeError, ValueError, KeyError):
-            pass
-    return DEFAULTS[name]
+    return param_or_default(params, name, DEFAULTS)
 
 
 def _finite3(v) -> bool:

@@ -36,7 +36,8 @@ import math
 
 import numpy as np
 
-from autopilot.estimation.base import Estimator
+from autopilot.estimation.base import Estimator, param_or_default
+from autopilot.estimation.complementary import DEFAULTS as COMPLEMENTARY_DEFAULTS
 from autopilot.estimation.quat import rotation_tuple
 from autopilot.types import Estimate, SensorFrame
 from sitl.geo import GeoOrigin, geodetic_to_ned
@@ -110,18 +111,9 @@ FLAG_GPS_GLITCH = 32768
 
 
 def _param(params, name: str) -> float:
-    if params is not None:
-        try:
-            if name in params:
-                v = float(params[name])
-                if math.isfinite(v):
-                    return v
-        except (TypeError, ValueError, KeyError):
-            pass
-    if name == "EST_MAG_DEC":
-        from autopilot.estimation.complementary import DEFAULTS as CD
-        return CD["EST_MAG_DEC"]
-    return DEFAULTS[name]
+    """EKF_* from DEFAULTS; EST_MAG_DEC is shared with the complementary filter."""
+    return param_or_default(params, name, COMPLEMENTARY_DEFAULTS if name == "EST_MAG_DEC"
+                            else DEFAULTS)
 
 
 def _clamp(x, lo, hi):

@@ -20,7 +20,6 @@ import json
 import math
 import re
 import struct
-import sys
 import time
 from pathlib import Path
 
@@ -173,14 +172,14 @@ def _sigma_tuple(rep) -> tuple:
         return _NAN9
 
 
-class FlightLog:
+class FlightLog(SafeWriter):
     """Fixed-size binary records, one per frame. `frame(...)` never raises."""
+    label = "flight log"
 
     def __init__(self, path, capacity: int = 512, clock=time.time, meta: dict | None = None):
         self.path = Path(path)
         self.clock = clock
         self.records = 0
-        self.warnings: list[str] = []
         self._cap = int(capacity)
         self._raw = bytearray(self._cap * RECORD_SIZE)
         self.buffer = np.frombuffer(self._raw, RECORD_DTYPE)   # numpy view of the same bytes
@@ -191,20 +190,12 @@ class FlightLog:
         self._no_sigma = 0
         self._sigma_age = SIGMA_EVERY
         self._sigma_last = _NAN9
-        try:
-            self._f = open(self.path, "wb", buffering=0)
-            self._f.write(json.dumps(header_dict(**(meta or {}))).encode() + b"\n")
-        except OSError as exc:
-            self._f = None
-            self._warn(f"flight log disabled: cannot open {self.path}: {exc}")
-
-    @property
-    def enabled(self) -> bool:
-        return self._f is not None
-
-    def _warn(self, text: str) -> None:
-        self.warnings.append(text)
-        print(f"autopilot: {text}", file=sys.stderr)
+        self._open(self.path, 0)
+        if self._f is not None:
+            try:
+                self._f.write(json.dumps(header_dict(**(meta or {}))).encode() + b"\n")
+            except OSError as exc:
+                self._disable(f"flight log disabled: cannot write {self.path}: {exc}")
 
     def _sigma(self, estimator) -> tuple:
         """The estimator's 1-sigma bounds, refreshed every SIGMA_EVERY frames (the EKF's
@@ -276,23 +267,9 @@ class FlightLog:
             self._disable(f"flight log disabled after write error: {exc}")
         self._n = 0
 
-    def _disable(self, text: str) -> None:
-        f, self._f = self._f, None
-        self._warn(text)
-        try:
-            if f is not None:
-                f.close()
-        except Exception:
-            pass
-
     def close(self) -> None:
         self.flush()
-        f, self._f = self._f, None
-        if f is not None:
-            try:
-                f.close()
-            except Exception as exc:
-                self._warn(f"flight log close failed: {exc}")
+        super().close()
 
 
 class SensorLog(SafeWriter):
