@@ -49,6 +49,9 @@ class SensorFrame:
     battery_current_a: float = 0.0
     rotor_speed_rad_s: tuple[float, ...] = ()
     on_ground: bool = False
+    # tilt servos' measured angles (smart-servo feedback), JSON key "servos":
+    # alpha_1..alpha_n then beta_1..beta_n [rad], continuous (not wrapped); () without tilt servos
+    servo_angle_rad: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,6 +90,8 @@ class Setpoint:
     use_position_xy: bool = True             # False: vel_ned xy is the command (pos ignored)
     use_position_z: bool = True
     q_ned_frd: Quat | None = None            # full-attitude target (omnidirectional airframes)
+    omega_ff_frd_rad_s: Vec3 | None = None   # body-rate feed-forward with q_ned_frd (omega_d)
+    force_frd_n: Vec3 | None = None          # direct body force (PX4 thrust_body): no position loop
 
 
 @dataclass(frozen=True, slots=True)

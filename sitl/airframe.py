@@ -98,6 +98,11 @@ class Airframe:
         return MAV_TYPES[self.mav_type]
 
     @property
+    def omnidirectional(self) -> bool:
+        """Fully actuated (attitude independent of force): `omnidirectional: true` in the YAML."""
+        return bool(self.extra.get("omnidirectional", False))
+
+    @property
     def n_rotors(self) -> int:
         return len(self.rotors)
 
@@ -167,13 +172,48 @@ def airframe_path(name: str) -> Path:
     return p
 
 
-def load_airframe(name: str) -> Airframe:
-    """Load and validate `params/airframes/<name>.yaml` (or a path to a YAML file)."""
-    path = airframe_path(name)
+def _deep_merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = _deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) \
+            else v
+    return out
+
+
+def _read_yaml(path: Path, depth: int = 0) -> dict:
+    """The YAML mapping of `path`; `inherit: <airframe>` deep-merges this file over that one
+    (a variant such as biotetra_ideal.yaml changes a few keys of biotetra.yaml)."""
     with open(path) as f:
         raw = yaml.safe_load(f)
     if not isinstance(raw, dict):
         raise AirframeError(f"{path}: not a mapping")
+    parent = raw.pop("inherit", None)
+    if parent is not None:
+        if depth > 4:
+            raise AirframeError(f"{path}: 'inherit' nested too deeply")
+        raw = _deep_merge(_read_yaml(airframe_path(str(parent)), depth + 1), raw)
+    return raw
+
+
+def _rotors_from_tilt_modules(sec: dict) -> list[dict]:
+    """Rotor entries at zero tilt for an airframe described by `tilt_modules:` (the physics and
+    the allocator use the live tilt; these give battery power, rotor count and arm length)."""
+    from sitl.tilt_modules import load_tilt_modules
+    try:
+        tm = load_tilt_modules(sec)
+    except (KeyError, ValueError, TypeError) as exc:
+        raise AirframeError(f"tilt_modules: {exc}") from exc
+    return [{"position_frd_m": tm.positions_frd_m[i].tolist(),
+             "axis_frd": tm.thrust_dir_frd(i, 0.0, 0.0).tolist(), "spin": tm.spin[i],
+             "channel": tm.motor_channels[i]} for i in range(tm.n)]
+
+
+def load_airframe(name: str) -> Airframe:
+    """Load and validate `params/airframes/<name>.yaml` (or a path to a YAML file)."""
+    path = airframe_path(name)
+    raw = _read_yaml(path)
+    if "tilt_modules" in raw and not raw.get("rotors"):
+        raw["rotors"] = _rotors_from_tilt_modules(raw["tilt_modules"])
     known = {"name", "description", "mav_type", "frame_class", "frame_layout", "controller",
              "allocator", "mass_kg", "inertia_kg_m2", "arm_length_m", "rotor", "rotors", "body",
              "battery", "sensors", "parameters"}
@@ -227,7 +267,8 @@ def load_airframe(name: str) -> Airframe:
         allocator=str(raw.get("allocator", "fixed_rotor_mixer")),
         mass_kg=_positive(raw, "mass_kg", "airframe"), inertia_kg_m2=inertia,
         arm_length_m=float(raw.get("arm_length_m") or max(
-            (float(np.hypot(r.position_frd_m[0], r.position_frd_m[1])) for r in rotors),
+            (float(np.linalg.norm(r.position_frd_m)) if "tilt_modules" in raw else
+             float(np.hypot(r.position_frd_m[0], r.position_frd_m[1])) for r in rotors),
             default=0.0)),
         rotor=rotor, rotors=tuple(rotors), body=body, battery=battery,
         sensors={k: float(v) for k, v in (raw.get("sensors") or {}).items()},

@@ -52,4 +52,5 @@ def parse_state(d: dict, frame_count: int) -> SensorFrame:
         mag_frd_gauss=_v3(mag) if mag else None, gps=gps,
         battery_voltage_v=float(bat.get("voltage", 0.0)),
         battery_current_a=float(bat.get("current", 0.0)),
-        rotor_speed_rad_s=tuple(d.get("rpm") or ()), on_ground=bool(d.get("on_ground", False)))
+        rotor_speed_rad_s=tuple(d.get("rpm") or ()), on_ground=bool(d.get("on_ground", False)),
+        servo_angle_rad=tuple(float(v) for v in (d.get("servos") or ())))

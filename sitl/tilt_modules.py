@@ -1,0 +1,224 @@
+"""2-DOF tilting rotor modules (BioTetra, seed 000): geometry shared by simbridge and autopilot.
+
+One YAML section (`tilt_modules:` in the airframe file) describes them; this module turns it into
+numbers both processes use, so the physics and the allocation cannot disagree.
+
+Frames. The seed's body frame is z-up (x forward, y left, z up: Fig. 4). We use FRD, converted
+once here with C = diag(1, -1, -1):
+
+  * Module positions, eq. (1): p_i = l * column i of P, in FRD p_i = C p_i.
+  * Module base orientation, eq. (2)/(9): R_i = R_Z((i-1) pi/2) R_Y((-1)^(i-1) gamma) in the
+    seed's frame, with cos(gamma) = sqrt(6)/3, sin(gamma) = sqrt(3)/3. Eq. (9) prints the factors
+    with "^-1" (a passive-rotation reading); multiplying eq. (2)'s columns out shows the active
+    product above is what the printed O matrix is (o_1 = R_Y(beta_1 + gamma) R_X(alpha_1) e_z).
+  * Tilt, eq. (16): in the module base frame the thrust vector is
+        u_i = (P^a, P^b, P^c) = f_i (cos a sin b, sin a, cos a cos b)
+    i.e. direction g(a, b) = R_Y(b) R_X(-a) e_z: b (beta) turns about the base Y axis (outer
+    servo), a (alpha) about the beta-turned X axis (inner servo). Eq. (2) writes -sin(alpha) in
+    that row, eq. (16) +sin(alpha): we follow eq. (16), so alpha here is eq. (2)'s -alpha.
+  * In FRD the thrust direction is d_i = B_i g(a, b) with B_i = C R_i, a proper rotation (C is
+    the half turn about x). The physical hinge axes in FRD, for right-handed joint angles equal
+    to (a, b), are `beta_axis_frd(i)` = B_i e_y and `alpha_axis_frd(i, b)` = -B_i R_Y(b) e_x
+    (alpha's sign follows eq. 16; checked in tests/unit/test_tilt_geometry.py by finite
+    differences).
+
+At a = b = 0 each thrust axis is perpendicular to its arm (d_i . p_i = 0): the arm lies in the
+rotor disk plane, as on a conventional multirotor, and the four axes are tilted by gamma from
+the vertical (net thrust 4 f cos(gamma) up).
+
+Recovery (eq. 16, with the printed "arcsin(P_i^a, f_i)" read as the typo it is):
+    f = |u|, a = asin(P^b / f), b = atan2(P^a, P^c).
+
+Channels and servo PWM: motor i on `motor_channels[i]` (throttle PWM as any rotor); the alpha /
+beta servo of module i on `alpha_channels[i]` / `beta_channels[i]` with
+    pwm = 1500 + PWM_PER_RAD * wrap(angle),  PWM_PER_RAD = 500 / pi   (1000..2000 <-> -pi..pi).
+A continuous-rotation servo (range None) moves to the equivalent of the commanded angle nearest
+its current one; a ranged servo clamps to its range.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+COS_GAMMA = math.sqrt(6.0) / 3.0
+SIN_GAMMA = math.sqrt(3.0) / 3.0
+GAMMA_RAD = math.atan2(SIN_GAMMA, COS_GAMMA)      # 35.26 deg
+C_FLU_TO_FRD = np.diag([1.0, -1.0, -1.0])
+PWM_CENTER_US = 1500.0
+PWM_PER_RAD = 500.0 / math.pi
+
+
+def rot_x(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def rot_y(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def rot_z(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def seed_positions_zup(l: float) -> np.ndarray:
+    """Eq. (1): P = l [p_1 p_2 p_3 p_4] in the seed's z-up body frame (3 x 4)."""
+    a, b = math.sqrt(6.0) / 3.0, math.sqrt(3.0) / 3.0
+    return l * np.array([[a, 0.0, -a, 0.0], [0.0, a, 0.0, -a], [-b, b, -b, b]])
+
+
+def seed_base_rotation_zup(i: int) -> np.ndarray:
+    """Eq. (2)/(9) at zero tilt, module i = 0..3: R_Z(i pi/2) R_Y((-1)^i gamma)."""
+    return rot_z(i * math.pi / 2.0) @ rot_y((-1.0) ** i * GAMMA_RAD)
+
+
+def tilt_direction(alpha: float, beta: float) -> np.ndarray:
+    """Eq. (16) direction in the module base frame: (cos a sin b, sin a, cos a cos b)."""
+    ca = math.cos(alpha)
+    return np.array([ca * math.sin(beta), math.sin(alpha), ca * math.cos(beta)])
+
+
+def recover_tilt(u: np.ndarray, eps: float = 1e-12) -> tuple[float, float, float]:
+    """Eq. (16) inverted: (f, alpha, beta) of one module's base-frame force; alpha in [-pi/2, pi/2].
+
+    The other solution of the same direction is (pi - alpha, beta + pi); `TiltAllocator` picks
+    between them (and unwraps) for continuity. f = 0 returns alpha = beta = 0."""
+    pa, pb, pc = float(u[0]), float(u[1]), float(u[2])
+    f = math.sqrt(pa * pa + pb * pb + pc * pc)
+    if f < eps:
+        return 0.0, 0.0, 0.0
+    return f, math.asin(max(-1.0, min(1.0, pb / f))), math.atan2(pa, pc)
+
+
+def wrap_pi(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def angle_to_pwm(angle_rad: float) -> float:
+    return PWM_CENTER_US + PWM_PER_RAD * wrap_pi(angle_rad)
+
+
+def pwm_to_angle(pwm_us: float) -> float:
+    """Inverse of angle_to_pwm; an unset channel (0 us) reads as 0 rad (servo centred)."""
+    if pwm_us <= 0.0:
+        return 0.0
+    return (min(2000.0, max(1000.0, pwm_us)) - PWM_CENTER_US) / PWM_PER_RAD
+
+
+@dataclass(frozen=True)
+class ServoSpec:
+    max_rate_rad_s: float                        # slew-rate limit
+    time_constant_s: float                       # first-order position loop inside the rate limit
+    range_rad: tuple[float, float] | None        # None: continuous rotation (slip ring)
+
+
+@dataclass(frozen=True)
+class TiltModuleSet:
+    """All modules of an airframe. Arrays are (n, 3) / (n, 3, 3), FRD, SI."""
+    arm_length_m: float
+    positions_frd_m: np.ndarray       # p_i (FRD)
+    base_frd: np.ndarray              # B_i = C R_i (module base coords -> FRD rotation)
+    spin: tuple[int, ...]             # +1: rotor angular velocity along its thrust axis
+    motor_channels: tuple[int, ...]
+    alpha_channels: tuple[int, ...]
+    beta_channels: tuple[int, ...]
+    alpha_servo: ServoSpec
+    beta_servo: ServoSpec
+    alpha_stage_mass_kg: float        # moving mass on the inner (alpha) joint: motor + rotor
+    beta_stage_mass_kg: float         # extra moving mass on the outer joint: the alpha servo
+    alpha_stage_inertia_kg_m2: float  # about its hinge (point-ish masses near the axis)
+    beta_stage_inertia_kg_m2: float
+    ideal_actuators: bool             # servos and motors follow their command instantly
+
+    @property
+    def n(self) -> int:
+        return len(self.spin)
+
+    def thrust_dir_frd(self, i: int, alpha: float, beta: float) -> np.ndarray:
+        return self.base_frd[i] @ tilt_direction(alpha, beta)
+
+    def beta_axis_frd(self, i: int) -> np.ndarray:
+        """Outer hinge axis (fixed in the body); a right-handed turn by +beta about it."""
+        return self.base_frd[i][:, 1].copy()
+
+    def alpha_axis_frd(self, i: int, beta: float) -> np.ndarray:
+        """Inner hinge axis (turned by beta); a right-handed turn by +alpha about it."""
+        return -(self.base_frd[i] @ rot_y(beta)[:, 0])
+
+    def wrench_matrix(self, drag_ratio_k2: float = 0.0) -> np.ndarray:
+        """A of eq. (18), 6 x 3n: body wrench (F_frd, tau_frd) = A u, u = [u_1; ...; u_n] in the
+        module base frames (eq. 17). Derived from geometry (the printed B_f, B_m of eq. 19-20 are
+        garbled): force B_i u_i; torque p_i x (B_i u_i) (eq. 6 first term) and, when
+        drag_ratio_k2 > 0, the rotor drag torque -spin_i k2 B_i u_i that eq. (6)'s second term
+        describes and the seed drops. A does not depend on the tilt angles."""
+        cols = []
+        for i in range(self.n):
+            b = self.base_frd[i]
+            p = self.positions_frd_m[i]
+            px = np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
+            cols.append(np.vstack([b, (px - self.spin[i] * drag_ratio_k2 * np.eye(3)) @ b]))
+        return np.hstack(cols)
+
+
+def _servo(d: dict, what: str) -> ServoSpec:
+    rng = d.get("range_deg")
+    if rng is not None:
+        lo, hi = (math.radians(float(v)) for v in rng)
+        if not lo < hi:
+            raise ValueError(f"{what}.range_deg must be [lo, hi] with lo < hi")
+        rng = (lo, hi)
+    rate = float(d.get("max_rate_deg_s", 360.0))
+    tc = float(d.get("time_constant_s", 0.02))
+    if not (rate > 0 and tc > 0):
+        raise ValueError(f"{what}: max_rate_deg_s and time_constant_s must be > 0")
+    return ServoSpec(max_rate_rad_s=math.radians(rate), time_constant_s=tc, range_rad=rng)
+
+
+def load_tilt_modules(section: dict[str, Any]) -> TiltModuleSet:
+    """Build the module set from an airframe's `tilt_modules:` section (see biotetra.yaml)."""
+    layout = section.get("layout", "tetrahedron")
+    if layout != "tetrahedron":
+        raise ValueError(f"tilt_modules.layout {layout!r}: only 'tetrahedron' (seed 000) exists")
+    l = float(section["arm_length_m"])
+    if not l > 0:
+        raise ValueError("tilt_modules.arm_length_m must be > 0")
+    p = (C_FLU_TO_FRD @ seed_positions_zup(l)).T
+    base = np.array([C_FLU_TO_FRD @ seed_base_rotation_zup(i) for i in range(4)])
+    spin = tuple(int(s) for s in section.get("spin", (1, -1, 1, -1)))
+    if len(spin) != 4 or any(s not in (-1, 1) for s in spin):
+        raise ValueError("tilt_modules.spin: four values of +1/-1")
+    ch = section.get("channels", {})
+    motor = tuple(int(c) for c in ch.get("motor", (0, 1, 2, 3)))
+    alpha = tuple(int(c) for c in ch.get("alpha", (4, 5, 6, 7)))
+    beta = tuple(int(c) for c in ch.get("beta", (8, 9, 10, 11)))
+    allch = motor + alpha + beta
+    if len(allch) != 12 or len(set(allch)) != 12 or min(allch) < 0 or max(allch) > 15:
+        raise ValueError("tilt_modules.channels: 12 distinct channels in 0..15")
+    m = section.get("moving_mass", {})
+    return TiltModuleSet(
+        arm_length_m=l, positions_frd_m=p, base_frd=base, spin=spin, motor_channels=motor,
+        alpha_channels=alpha, beta_channels=beta,
+        alpha_servo=_servo(section.get("alpha_servo", {}), "tilt_modules.alpha_servo"),
+        beta_servo=_servo(section.get("beta_servo", {}), "tilt_modules.beta_servo"),
+        alpha_stage_mass_kg=float(m.get("alpha_stage_kg", 0.0)),
+        beta_stage_mass_kg=float(m.get("beta_stage_kg", 0.0)),
+        alpha_stage_inertia_kg_m2=float(m.get("alpha_stage_inertia_kg_m2", 0.0)),
+        beta_stage_inertia_kg_m2=float(m.get("beta_stage_inertia_kg_m2", 0.0)),
+        ideal_actuators=bool(section.get("ideal_actuators", False)))
+
+
+def tilt_modules_of(airframe) -> TiltModuleSet | None:
+    """The airframe's module set (cached on the frozen Airframe), or None for fixed rotors."""
+    sec = airframe.extra.get("tilt_modules")
+    if sec is None:
+        return None
+    cached = airframe.extra.get("_tilt_modules_obj")
+    if cached is None:
+        cached = load_tilt_modules(sec)
+        airframe.extra["_tilt_modules_obj"] = cached
+    return cached
