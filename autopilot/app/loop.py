@@ -21,9 +21,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from autopilot.allocation.fixed_rotor_mixer import FixedRotorMixer
+from autopilot.allocation.tilt_allocator import TiltAllocator
 from autopilot.app.physics_link import PhysicsLink, PhysicsLinkTimeout
 from autopilot.app.sensor_frame import StateLineError, parse_state
 from autopilot.commander.commander import Commander
+from autopilot.control.full_pose import FullPoseController, full_pose_config_from_params
 from autopilot.control.os4_controller import Os4Controller, os4_config_from_params
 from autopilot.estimation.truth import TruthEstimator
 from autopilot.mission.store import MissionStore
@@ -48,8 +50,9 @@ def make_estimator(params, origin: GeoOrigin):
     return ComplementaryEstimator(origin, params)
 
 
-CONTROLLERS = {"os4": (Os4Controller, os4_config_from_params)}
-ALLOCATORS = {"fixed_rotor_mixer": FixedRotorMixer}
+CONTROLLERS = {"os4": (Os4Controller, os4_config_from_params),
+               "full_pose": (FullPoseController, full_pose_config_from_params)}
+ALLOCATORS = {"fixed_rotor_mixer": FixedRotorMixer, "tilt_modules": TiltAllocator}
 
 
 @dataclass
@@ -78,6 +81,7 @@ class Autopilot:
         self.controller = ctl_cls(airframe, ctl_cfg(self.params))
         self.allocator = ALLOCATORS[airframe.allocator](airframe)
         self._apply_mixer_limits()
+        self._observe = hasattr(self.allocator, "observe")
         self.missions = MissionStore(opts.state_dir)
         self.commander = Commander(airframe, self.params, origin, self.estimator.name,
                                    missions=self.missions)
@@ -117,22 +121,30 @@ class Autopilot:
     # ---------------------------------------------------------------- configuration
     def _apply_mixer_limits(self) -> None:
         p = self.params
-        if hasattr(self.allocator, "set_limits"):
+        if hasattr(self.allocator, "configure"):
+            self.allocator.configure(p)
+        elif hasattr(self.allocator, "set_limits"):
             self.allocator.set_limits(p["MOT_SPIN_MIN"], p["MOT_SPIN_MAX"], p["MOT_SPIN_ARM"])
 
     def _param_changed(self, name: str, value: float) -> None:
-        if name.startswith(("OS4_", "PSC_", "ANGLE_MAX", "WPNAV_", "LOIT_")):
+        if name.startswith(("OS4_", "PSC_", "ANGLE_MAX", "WPNAV_", "LOIT_", "OMNI_")):
             cfg = CONTROLLERS[self.af.controller][1](self.params)
             self.controller.configure(cfg)
         elif name.startswith("EST_") and hasattr(self.estimator, "load_params"):
             self.estimator.load_params(self.params)
-        elif name.startswith("MOT_SPIN"):
+        elif name.startswith(("MOT_SPIN", "TILT_")):
             self._apply_mixer_limits()
         elif name == "AHRS_EKF_TYPE" and not self.commander.armed:
             self.estimator = make_estimator(self.params, self.origin)
             self.commander.estimator_name = self.estimator.name
             self._report_cache = (-1.0, None)
             self.commander.say(6, f"Estimator: {self.estimator.name}")
+
+    def _report_failures(self, before: frozenset, now: frozenset) -> None:
+        for i in sorted(now - before):
+            self.commander.say(2, f"Motor {i + 1} failed: allocating over the other modules")
+        for i in sorted(before - now):
+            self.commander.say(5, f"Motor {i + 1} back in the allocation")
 
     def _estimator_report(self) -> dict:
         """Estimator.report() at most at 10 Hz of sim time (telemetry needs no more; the EKF's
@@ -159,6 +171,15 @@ class Autopilot:
         wrench = self.controller.update(est, sp)
         t3 = pc()
         armed = self.commander.armed
+        alloc = self.allocator
+        if self._observe:
+            told = getattr(self.commander, "actuator_failures", None)
+            if told is not None and told != alloc.told_failed:
+                alloc.set_told_failures(told)
+            before = alloc.failed
+            alloc.observe(frame, armed)
+            if alloc.failed != before:
+                self._report_failures(before, alloc.failed)
         if sp.kind == 0:      # IDLE
             out = self.allocator.idle(frame.time_s, armed)
             self.controller.last_thrust_n = 0.0
