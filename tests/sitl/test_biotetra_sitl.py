@@ -1,0 +1,94 @@
+"""BioTetra (seed 000) experiments flown over UDP against `sitl`: the gcs_scripts run as a user
+would run them, and the autopilot's own flight log (state dir) gives the truth-side figures."""
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from autopilot.logs.flight_log import read_flight_log
+from tests.sitl.conftest import REPO, Sitl
+
+pytestmark = pytest.mark.sitl
+
+
+def _run(script, s, *args, timeout=400):
+    r = subprocess.run([sys.executable, str(REPO / "gcs_scripts" / script),
+                        "--connect", f"udpin:127.0.0.1:{s.gcs_port}", *args],
+                       capture_output=True, text=True, timeout=timeout)
+    print(r.stdout)
+    return r
+
+
+def _flight_log(s):
+    logs = sorted((s.state_dir / "logs").glob("*.flight"))
+    assert logs, "no flight log"
+    return read_flight_log(logs[-1])[1]
+
+
+def _mm(pattern, text):
+    m = re.search(pattern, text)
+    assert m, text
+    return float(m.group(1))
+
+
+def test_figure8_ideal_actuators_truth(tmp_path):
+    """The seed's own figure: max position error <= 0.25 mm after the initial transient."""
+    s = Sitl(tmp_path, speedup=0, airframe="biotetra_ideal")
+    try:
+        r = _run("figure8.py", s, "--estimator", "truth", "--max-error", "0.00025",
+                 "--plot", str(tmp_path / "figure8.png"))
+        assert r.returncode == 0, r.stdout + r.stderr + s.output()
+        assert (tmp_path / "figure8.png").stat().st_size > 10_000
+        assert _mm(r"max ([0-9.]+) mm", r.stdout) <= 0.25
+    finally:
+        assert s.stop() == 0
+
+
+def test_figure8_real_actuators_ekf(tmp_path):
+    """Servo and motor dynamics, sensor noise, the EKF: figures reported; truth error from the
+    flight log (estimate-based error is what the script sees)."""
+    s = Sitl(tmp_path, speedup=0, airframe="biotetra")
+    try:
+        r = _run("figure8.py", s, "--estimator", "ekf", "--max-error", "1.0")
+        assert r.returncode == 0, r.stdout + r.stderr + s.output()
+        est_max = _mm(r"max ([0-9.]+) mm", r.stdout)
+    finally:
+        assert s.stop() == 0
+    log = _flight_log(s)
+    on8 = np.hypot(log["sp_vel"][:, 0], log["sp_vel"][:, 1]) > 1e-6   # never both 0 on the 8
+    t = log["time_s"][on8]
+    fl = log[on8][t >= t[0] + 10.0]                                    # after the transient
+    err = np.linalg.norm(fl["true_pos"] - fl["sp_pos"], axis=1)
+    est = np.linalg.norm(fl["est_pos"] - fl["sp_pos"], axis=1)
+    print(f"truth vs eq. 29: max {err.max() * 1000:.1f} mm, RMS {np.sqrt((err ** 2).mean()) * 1000:.1f} mm;"
+          f" estimate vs eq. 29: max {est.max() * 1000:.1f} mm (script: {est_max:.1f} mm)")
+    assert len(fl) > 30 * 200
+    assert est.max() < 0.05
+
+
+def test_omni_rotate_full_turn(tmp_path):
+    s = Sitl(tmp_path, speedup=0, airframe="biotetra")
+    try:
+        r = _run("omni_rotate.py", s, "--estimator", "truth", "--max-pos-error", "0.05",
+                 "--plot", str(tmp_path / "rotate.png"))
+        assert r.returncode == 0, r.stdout + r.stderr + s.output()
+        assert _mm(r"within ([0-9.]+) cm", r.stdout) <= 5.0
+        assert "attitude error: max" in r.stdout
+        assert (tmp_path / "rotate.png").exists()
+    finally:
+        assert s.stop() == 0
+
+
+@pytest.mark.parametrize("module", [1, 2])
+def test_module_failure_keeps_station_and_lands(tmp_path, module):
+    s = Sitl(tmp_path, speedup=0, airframe="biotetra")
+    try:
+        r = _run("module_failure.py", s, "--estimator", "truth", "--module", str(module),
+                 "--max-error", "0.3")
+        assert r.returncode == 0, r.stdout + r.stderr + s.output()
+        assert "landed and disarmed" in r.stdout
+        assert f"Motor {module} failed" in r.stdout
+    finally:
+        assert s.stop() == 0
