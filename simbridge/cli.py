@@ -71,9 +71,10 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--turbulence-time", type=_positive, default=2.0,
                    help="gust correlation time [s]")
     p.add_argument("--fault", type=_fault, action="append", default=[], metavar="KEY=VALUE@T",
-                   help="scripted sensor fault at sim time T [s], repeatable, applied in order "
-                        "(gps.mode=lost@30, mag.disturbance_gauss=0.3,0,0@10, baro.clear@60, "
-                        "clear@90; see docs/faults.md)")
+                   help="scripted sensor or motor fault at sim time T [s], repeatable, applied "
+                        "in order (gps.mode=lost@30, mag.disturbance_gauss=0.3,0,0@10, "
+                        "baro.clear@60, motor.off=2@20, motor.ok=2@40, clear@90; see "
+                        "docs/faults.md)")
     a = p.parse_args(argv)
     if a.instance < 0:
         p.error("--instance must be >= 0")
@@ -92,8 +93,12 @@ def main(argv=None) -> int:
     port = physics_port(a.instance) if a.port is None else a.port
     sim = Simulator(af, home=a.home, seed=a.seed, physics_rate_hz=a.physics_rate,
                     wind=WindConfig(a.wind, a.turbulence, a.turbulence_time))
-    for t, spec in a.fault:
-        sim.faults.add_scheduled(t, spec)
+    try:
+        for t, spec in a.fault:
+            sim.faults.add_scheduled(t, spec)      # validated again against this vehicle
+    except FaultError as exc:
+        print(f"simbridge: error: argument --fault: {exc}", file=sys.stderr)
+        return 2
     try:
         server = PhysicsServer(sim, a.host, port)
     except OSError as exc:

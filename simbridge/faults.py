@@ -1,4 +1,4 @@
-"""Run-time sensor faults of the physics process (see docs/faults.md).
+"""Run-time sensor and motor faults of the physics process (see docs/faults.md).
 
 A `FaultState` is owned by the Simulator and read by the sensor models every sample. It changes
 only through `apply(spec, t)` (a control datagram, a scripted `--fault`, or a test), so a run with
@@ -12,7 +12,12 @@ Spec (JSON object; every part optional; `{}` changes nothing and just queries th
      "gps":  {"mode": "ok"|"lost"|"degraded", "noise_scale": k, "fix_type": n, "satellites": n},
      "mag":  {"disturbance_gauss": [x, y, z], "frame": "body"|"earth"},
      "baro": {"drift_m_per_s": r, "offset_m": o},
-     "imu":  {"gyro_bias_step_rad_s": [x, y, z], "accel_bias_step_m_s2": [x, y, z]}}
+     "imu":  {"gyro_bias_step_rad_s": [x, y, z], "accel_bias_step_m_s2": [x, y, z]},
+     "motor": {"instance": k, "mode": "off"|"ok"}}   # k 1-based, 0 = all (MAV_CMD_INJECT_FAILURE)
+
+An off motor's ESC output is cut: its speed command is 0 whatever the PWM, so it spins down
+with the motor lag and its thrust k1 W^2 (and drag torque) go with it. Motor faults accumulate
+(`off` is a set of instances); `{"motor": {"clear": true}}` turns them all back on.
 
 Inside a sensor section the given fields replace those fields, omitted ones keep their value;
 `"clear": true` inside a section resets that sensor first. A spec is validated as a whole before
@@ -25,6 +30,8 @@ from dataclasses import dataclass, replace
 
 GPS_MODES = ("ok", "lost", "degraded")
 MAG_FRAMES = ("body", "earth")
+MOTOR_MODES = ("ok", "off")
+MAX_MOTORS = 32          # servo packets carry at most 32 channels
 
 
 class FaultError(ValueError):
@@ -61,11 +68,13 @@ class ImuFault:
     accel_bias_step_m_s2: tuple = (0.0, 0.0, 0.0)
 
 
-_DEFAULTS = {"gps": GpsFault(), "mag": MagFault(), "baro": BaroFault(), "imu": ImuFault()}
+_DEFAULTS = {"gps": GpsFault(), "mag": MagFault(), "baro": BaroFault(), "imu": ImuFault(),
+             "motor": frozenset()}                   # motor: the 1-based instances that are off
 _FIELDS = {"gps": ("mode", "noise_scale", "fix_type", "satellites", "clear"),
            "mag": ("disturbance_gauss", "frame", "clear"),
            "baro": ("drift_m_per_s", "offset_m", "clear"),
-           "imu": ("gyro_bias_step_rad_s", "accel_bias_step_m_s2", "clear")}
+           "imu": ("gyro_bias_step_rad_s", "accel_bias_step_m_s2", "clear"),
+           "motor": ("instance", "mode", "clear")}
 
 
 def _num(where: str, v, lo: float, hi: float) -> float:
@@ -101,9 +110,13 @@ def _flag(where: str, v) -> bool:
 
 
 class FaultState:
-    """Current faults (None = that sensor healthy) and the scripted schedule."""
+    """Current faults (None = that sensor healthy / every motor on) and the scripted schedule.
 
-    def __init__(self):
+    `n_motors`: the vehicle's motor count (instances above it are rejected; instance 0 means
+    motors 1..n_motors); without a vehicle (validating a command line) up to MAX_MOTORS."""
+
+    def __init__(self, n_motors: int | None = None):
+        self.n_motors = MAX_MOTORS if n_motors is None else int(n_motors)
         self.schedule: list[tuple[float, dict]] = []    # (sim time, spec), sorted by time
         self.applied = 0
         self.clear()
@@ -113,6 +126,7 @@ class FaultState:
         self.mag: MagFault | None = None
         self.baro: BaroFault | None = None
         self.imu: ImuFault | None = None
+        self.motor: frozenset[int] | None = None        # 1-based instances that are off
         self._params = dict(_DEFAULTS)                   # last parameters, also while healthy
 
     # -- changes -------------------------------------------------------------------------------
@@ -184,6 +198,20 @@ class FaultState:
                                                s["accel_bias_step_m_s2"], 1000.0)
         return replace(cur, **kw)
 
+    def _update_motor(self, cur: frozenset, s: dict) -> frozenset:
+        if "mode" not in s:
+            if "instance" in s:
+                raise FaultError("motor: 'instance' needs a 'mode' (off|ok)")
+            return cur
+        mode = _choice("motor.mode", s["mode"], MOTOR_MODES)
+        k = _int("motor.instance", s.get("instance", 0), 0, self.n_motors)
+        which = frozenset(range(1, self.n_motors + 1)) if k == 0 else frozenset((k,))
+        return cur | which if mode == "off" else cur - which
+
+    def motor_off_index(self) -> tuple[int, ...]:
+        """0-based indices of the off motors (empty when all run)."""
+        return () if self.motor is None else tuple(k - 1 for k in sorted(self.motor))
+
     def apply(self, spec: dict, t: float) -> None:
         """Apply one spec at sim time `t` (all or nothing); FaultError if it is invalid."""
         new = self.validate(spec)
@@ -208,13 +236,14 @@ class FaultState:
         self.baro = None if b.drift_m_per_s == 0.0 and b.offset_m == 0.0 else b
         self.imu = None if not (any(i.gyro_bias_step_rad_s) or any(i.accel_bias_step_m_s2)) \
             else i
+        self.motor = new["motor"] or None
         self.applied += 1
 
     def add_scheduled(self, t: float, spec: dict) -> None:
         """Apply `spec` at the first frame whose time is >= t (validated against defaults)."""
         if not (isinstance(t, (int, float)) and math.isfinite(t) and t >= 0):
             raise FaultError(f"fault time must be a number >= 0, got {t!r}")
-        FaultState().validate(spec)
+        FaultState(self.n_motors).validate(spec)
         self.schedule.append((float(t), spec))
         self.schedule.sort(key=lambda e: e[0])          # stable: same time keeps order
 
@@ -240,11 +269,13 @@ class FaultState:
                          "since_s": b.since_s},
                 "imu": {"gyro_bias_step_rad_s": list(i.gyro_bias_step_rad_s),
                         "accel_bias_step_m_s2": list(i.accel_bias_step_m_s2)},
+                "motor": {"off": sorted(p["motor"]), "count": self.n_motors},
                 "active": self.active(), "applied": self.applied,
                 "scheduled": len(self.schedule)}
 
 
 # -- the command line grammar: SECTION.FIELD=VALUE@T | SECTION.clear@T | clear@T --------------
+#    plus motor.off=K@T / motor.ok=K@T = {"motor": {"instance": K, "mode": "off"|"ok"}}
 def _value(text: str):
     t = text.strip()
     if t.lower() in ("true", "false"):
@@ -263,7 +294,8 @@ def _value(text: str):
 
 
 def parse_fault_arg(text: str) -> tuple[float, dict]:
-    """`gps.mode=lost@30` -> (30.0, {"gps": {"mode": "lost"}}); FaultError with a reason."""
+    """`gps.mode=lost@30` -> (30.0, {"gps": {"mode": "lost"}}); `motor.off=2@10` ->
+    (10.0, {"motor": {"instance": 2, "mode": "off"}}); FaultError with a reason."""
     body, at, when = text.rpartition("@")
     if not at:
         raise FaultError(f"{text!r}: missing @TIME (e.g. gps.mode=lost@30)")
@@ -286,8 +318,12 @@ def parse_fault_arg(text: str) -> tuple[float, dict]:
     else:
         sec, dot, fld = key.partition(".")
         if not dot or not fld:
-            raise FaultError(f"{text!r}: key must be SECTION.FIELD (gps, mag, baro, imu) or clear")
-        spec = {sec: {fld: value}}
+            raise FaultError(f"{text!r}: key must be SECTION.FIELD (gps, mag, baro, imu, motor) "
+                             "or clear")
+        if sec == "motor" and fld in MOTOR_MODES:
+            spec = {"motor": {"instance": value, "mode": fld}}
+        else:
+            spec = {sec: {fld: value}}
     try:
         FaultState().validate(spec)
     except FaultError as exc:

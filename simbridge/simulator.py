@@ -7,7 +7,7 @@ body drag (aero.drag) are applied as generalized forces: force in world axes, to
 uses omega extrapolated to mid-substep with the last acceleration, which makes it second order
 (total angular momentum drifts ~3e-6 per second at 1 kHz instead of ~6e-4).
 Sensors are sampled once per frame. `faults` (simbridge.faults.FaultState) holds the run-time
-sensor faults; scheduled ones are applied at the first frame at or after their time.
+sensor and motor faults; scheduled ones are applied at the first frame at or after their time.
 """
 from __future__ import annotations
 
@@ -62,7 +62,7 @@ class Simulator:
         self.imu, self.baro = Imu(s, n), Baro(s, n)
         self.mag, self.gps = Mag(s, n, mag_field_ned_gauss), Gps(s, n, home)
         self.battery = Battery(airframe.battery)
-        self.faults = FaultState()
+        self.faults = FaultState(n_motors=airframe.n_rotors)
         for sensor in (self.imu, self.baro, self.mag, self.gps):
             sensor.faults = self.faults
         self._drag = airframe.body.drag_coeff_n_s2_m2
@@ -131,8 +131,10 @@ class Simulator:
         qpos, qvel, qacc, qfrc = self._qpos, self._qvel, self._qacc, self._qfrc
         hdt = 0.5 * ss.dt
         step = mujoco.mj_step
-        for fx, fy, fz, tx, ty, tz, hx, hy, hz in self.rotors.plan(
-                self.rotors.commands(pwm_us), ss.n, ss.dt):
+        w_cmd = self.rotors.commands(pwm_us)
+        if self.faults.motor is not None:
+            w_cmd = self._motor_faults(w_cmd)
+        for fx, fy, fz, tx, ty, tz, hx, hy, hz in self.rotors.plan(w_cmd, ss.n, ss.dt):
             _, _, _, qw, qx, qy, qz = qpos.tolist()
             vn, ve, vd, p, q, r = qvel.tolist()
             _, _, _, pd, qd, rd = qacc.tolist()          # omega at mid-substep (gyro term)
@@ -151,6 +153,11 @@ class Simulator:
                        tx - (q * hz - r * hy), ty - (r * hx - p * hz), tz - (p * hy - q * hx))
             step(m, d)
         return self._state(ss.frame_dt)
+
+    def _motor_faults(self, w_cmd: list[float]) -> list[float]:
+        """An off motor (faults.motor, 1-based) gets speed command 0: it spins down."""
+        off = self.faults.motor
+        return [0.0 if k + 1 in off else w for k, w in enumerate(w_cmd)]
 
     def _state(self, frame_dt: float) -> dict:
         d = self.data
