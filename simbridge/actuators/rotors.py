@@ -52,6 +52,7 @@ class RotorSet:
         self._basis = basis.reshape(6 * m, 9)
         self.speed = [0.0] * m
         self._cache: dict[tuple[int, float], tuple[np.ndarray, float]] = {}
+        self._lin_cache: dict[tuple[int, float], tuple[list, float]] = {}
 
     def reset(self, speeds=None) -> None:
         self.speed = [0.0] * self.n if speeds is None else [float(w) for w in speeds]
@@ -87,6 +88,24 @@ class RotorSet:
                       [x - y for x, y in zip(w0, wc)], w0, wc])      # (6, m)
         self.speed = [y + (x - y) * e_n for x, y in zip(w0, wc)]
         return ((coef[:, :, None] * s).reshape(n, -1) @ self._basis).tolist()
+
+    def speed_plan(self, w_cmd: list[float], n: int, dt: float) -> list[tuple[list, list]]:
+        """Advance the motors over n substeps of dt like `plan`; per substep (W_mid, dW/dt), one
+        float per rotor, for rotors whose axes move (tilt modules: the wrench needs the live
+        axis, simbridge.actuators.tilt). Same exact lag: W_mid = a_k W0 + (1 - a_k) Wc,
+        dW/dt = g_k (W0 - Wc)."""
+        key = (n, dt)
+        lin = self._lin_cache.get(key)
+        if lin is None:
+            coef, e_n = self._coefficients(n, dt)
+            lin = self._lin_cache[key] = (
+                [(float(c[4]), float(c[5]), float(c[3])) for c in coef], e_n)
+        rows, e_n = lin
+        w0 = self.speed
+        out = [([a * x + b * y for x, y in zip(w0, w_cmd)], [g * (x - y) for x, y in zip(w0, w_cmd)])
+               for a, b, g in rows]
+        self.speed = [y + (x - y) * e_n for x, y in zip(w0, w_cmd)]
+        return out
 
     def shaft_power_w(self) -> float:
         """Aerodynamic shaft power sum d W^3 [W] (drag torque d W^2 times speed W)."""
