@@ -130,7 +130,7 @@ class Autopilot:
         if name.startswith(("OS4_", "PSC_", "ANGLE_MAX", "WPNAV_", "LOIT_", "OMNI_")):
             cfg = CONTROLLERS[self.af.controller][1](self.params)
             self.controller.configure(cfg)
-        elif name.startswith("EST_") and hasattr(self.estimator, "load_params"):
+        elif name.startswith(("EST_", "EKF_")) and hasattr(self.estimator, "load_params"):
             self.estimator.load_params(self.params)
         elif name.startswith(("MOT_SPIN", "TILT_")):
             self._apply_mixer_limits()

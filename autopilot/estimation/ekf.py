@@ -1,14 +1,16 @@
-"""`ekf` estimator: 15-state error-state (multiplicative quaternion) extended Kalman filter.
+"""`ekf` estimator: 18-state error-state (multiplicative quaternion) extended Kalman filter.
 
-States (error state, 15): position NED [m], velocity NED [m/s], attitude error dtheta (a small
-rotation expressed in NED: q_true = exp(dtheta) * q), gyro bias FRD [rad/s], accel bias FRD [m/s^2].
+States (error state, 18): position NED [m], velocity NED [m/s], attitude error dtheta (a small
+rotation expressed in NED: q_true = exp(dtheta) * q), gyro bias FRD [rad/s], accel bias FRD
+[m/s^2], earth magnetic field NED [gauss].
 
 Prediction
   * nominal state (p, v, q, biases) is propagated every frame in plain floats from the IMU
     (q <- q * exp((w - bg) dt), a = R (f - ba) + g);
   * the covariance is propagated on a down-sampled IMU (EKF_COV_HZ, ~100 Hz) from the accumulated
-    delta velocity (NED) and the accumulated per-sample noise, like PX4 EKF2, with numpy on
-    preallocated 15x15 arrays.
+    delta velocity (NED) and the accumulated per-sample noise, like PX4 EKF2: F P F^T with numpy on
+    preallocated 18x18 arrays, only F's 27 changing entries written (one fancy-index store), the
+    noise added on a diagonal view; symmetrised and range-checked every _SYM_EVERY predictions.
 Measurements (sequential scalar updates, each gated by EKF_GATE sigma, i.e. test ratio
 y^2 / (gate^2 S) <= 1; rejections are counted per sensor):
   * GPS NE + D position and NED velocity. Fixes arrive late (time_s = time of validity); the
@@ -16,10 +18,14 @@ y^2 / (gate^2 S) <= 1; rejections are counted per sensor):
     corrections applied since (running shift sum), and the update is applied to the current state
     with the current covariance;
   * barometer height z = origin_alt - baro_alt (new samples only);
-  * magnetometer heading: the measured field is rotated into NED with the estimated attitude and
-    the heading of its horizontal part is compared with the declination EST_MAG_DEC; fused as an
-    Euler (3-2-1) yaw observation (the magnetometer cannot disturb roll/pitch); the tilt
-    uncertainty times the field's tilt sensitivity (m_d/m_h) is added to the measurement noise.
+  * magnetometer, 3 axes (ArduPilot EKF3 / PX4 EKF2 in-flight 3-D fusion): every sample is rotated
+    into NED with the estimated attitude and averaged; the mean is fused at 10 Hz against the
+    earth-field states (z = m + [m]x dtheta, noise EKF_MAG_NOISE^2 / n). The field's direction
+    constrains the attitude (tilt too), so the gyro bias stays observable without GPS; the field
+    states are initialised at alignment from the first sample with the correlation that sample
+    has with the attitude error, so the magnetometer measures tilt *changes* relative to the
+    levelled alignment and never pins the tilt to the unknown alignment error. The field's
+    azimuth is tied to the declination EST_MAG_DEC by a pseudo-measurement (heading reference).
 Alignment: roll/pitch from the mean accelerometer over the first _ALIGN_S, yaw from the first
 magnetometer sample (yaw 0 with a large sigma without one); horizontal position/velocity from the
 first GPS fix (before it: constant-position pseudo-measurements, CONST_POS_MODE). Vertical from the
@@ -35,26 +41,29 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.linalg.blas import dger as _dger
 
 from autopilot.estimation.base import Estimator, param_or_default
 from autopilot.estimation.complementary import DEFAULTS as COMPLEMENTARY_DEFAULTS
-from autopilot.estimation.quat import rotation_tuple
 from autopilot.types import Estimate, SensorFrame
 from sitl.geo import GeoOrigin, geodetic_to_ned
 
 G = 9.80665
+N = 18                      # error-state size
 
-# name -> default
+# name -> default (the simulated os4 sensors, params/airframes/os4.yaml, are the reference: the
+# filter's noise is the simulator's with a margin for the down-sampled covariance prediction)
 DEFAULTS: dict[str, float] = {
     "EKF_GATE": 5.0,           # innovation gate [sigma]
-    "EKF_GYRO_NOISE": 0.006,   # gyro white noise per IMU sample [rad/s]
-    "EKF_ACC_NOISE": 0.08,     # accelerometer white noise per IMU sample [m/s^2]
-    "EKF_GBIAS_NOISE": 2e-4,   # gyro bias random walk [rad/s/sqrt(s)]
-    "EKF_ABIAS_NOISE": 2e-3,   # accel bias random walk [m/s^2/sqrt(s)]
+    "EKF_GYRO_NOISE": 0.004,   # gyro white noise per IMU sample [rad/s] (sim 0.003)
+    "EKF_ACC_NOISE": 0.05,     # accelerometer white noise per IMU sample [m/s^2] (sim 0.03)
+    "EKF_GBIAS_NOISE": 5e-5,   # gyro bias random walk [rad/s/sqrt(s)] (sim 3.3e-5)
+    "EKF_ABIAS_NOISE": 5e-4,   # accel bias random walk [m/s^2/sqrt(s)] (sim 3.3e-4)
     "EKF_GPS_P_NOISE": 0.3,    # GPS horizontal position noise floor [m] (vertical: 1.5x, or epv)
-    "EKF_GPS_V_NOISE": 0.1,    # GPS velocity noise [m/s]
-    "EKF_BARO_NOISE": 0.1,     # barometer height noise [m]
-    "EKF_MAG_NOISE": 0.03,     # magnetometer noise per axis [gauss]
+    "EKF_GPS_V_NOISE": 0.07,   # GPS velocity noise [m/s] (sim 0.05)
+    "EKF_BARO_NOISE": 0.1,     # barometer height noise [m] (sim 0.05)
+    "EKF_MAG_NOISE": 0.005,    # magnetometer noise per axis per sample [gauss] (sim 0.003)
+    "EKF_MAGE_NOISE": 1e-5,    # earth magnetic field random walk [gauss/sqrt(s)]
     "EKF_POS_SIG_MAX": 5.0,  # horizontal position 1-sigma above which 'position' is unhealthy [m]
     "EKF_DR_TIMEOUT": 30.0,    # dead reckoning without GPS at most this long [s]
     "EKF_COV_HZ": 100.0,       # covariance prediction rate [Hz]
@@ -70,7 +79,8 @@ PARAM_INFO: dict[str, tuple[float, float, str, str]] = {
     "EKF_GPS_P_NOISE": (0.01, 20.0, "m", "EKF GPS horizontal position noise (floor of eph)"),
     "EKF_GPS_V_NOISE": (0.01, 5.0, "m/s", "EKF GPS velocity noise"),
     "EKF_BARO_NOISE": (0.01, 10.0, "m", "EKF barometer height noise"),
-    "EKF_MAG_NOISE": (1e-4, 0.5, "gauss", "EKF magnetometer noise per axis"),
+    "EKF_MAG_NOISE": (1e-4, 0.5, "gauss", "EKF magnetometer noise per axis per sample"),
+    "EKF_MAGE_NOISE": (0.0, 0.01, "gauss/sqrt(s)", "EKF earth magnetic field random walk"),
     "EKF_POS_SIG_MAX": (0.5, 100.0, "m", "EKF horizontal position sigma limit for a valid position"),
     "EKF_DR_TIMEOUT": (0.0, 300.0, "s", "EKF dead reckoning time limit without GPS"),
     "EKF_COV_HZ": (10.0, 1000.0, "Hz", "EKF covariance prediction rate"),
@@ -93,8 +103,23 @@ _VAR_MAX = 1e6
 _HIST_LEN = 512
 _CONST_POS_NOISE = 0.5      # CONST_POS_MODE pseudo measurement noise [m]
 _CONST_POS_HZ = 10.0
+_SYM_EVERY = 10             # covariance predictions between symmetrise/clamp/NaN checks
+_FIELD_INIT_TILT_SIG = 0.01   # 3-axis magnetometer fusion once roll/pitch 1-sigma < this [rad]
+_FIELD_SIGMA0 = 0.002       # earth-field uncertainty at initialisation beyond the attitude's [G]
+_DEC_NOISE = 0.02           # declination pseudo-measurement noise [rad]
+_MAG_MIN_N = 0.05           # field samples weaker than this are ignored [G]
 
-P0, V0, A0, BG0, BA0 = 0, 3, 6, 9, 12
+MAG_FUSE_PERIOD_S = 0.2     # magnetometer: samples averaged in NED and fused at 5 Hz
+BARO_FUSE_PERIOD_S = 0.1    # barometer: innovations averaged and fused at 10 Hz
+
+P0, V0, A0, BG0, BA0, M0 = 0, 3, 6, 9, 12, 15
+
+# flat (row-major) indices of F's changing entries, in the order _predict_cov writes them
+_F_IDX = np.array(
+    [0 * N + 3, 1 * N + 4, 2 * N + 5,                                     # dp/dv = T
+     3 * N + 7, 3 * N + 8, 4 * N + 6, 4 * N + 8, 5 * N + 6, 5 * N + 7]    # dv/dtheta = -[dV]x
+    + [(3 + i) * N + 12 + j for i in range(3) for j in range(3)]          # dv/dba = -R T
+    + [(6 + i) * N + 9 + j for i in range(3) for j in range(3)])          # dtheta/dbg = -R T
 
 FLAG_ATTITUDE = 1
 FLAG_VELOCITY_HORIZ = 2
@@ -125,23 +150,21 @@ def _finite3(v) -> bool:
     return s - s == 0.0
 
 
-MAG_FUSE_PERIOD_S = 0.1      # magnetometer heading fusion at 10 Hz
-MAG_NOISE_SCALE = 0.1        # variance of one 10 Hz fusion vs the 100 Hz samples it stands for
-
-
 class EkfEstimator(Estimator):
     name = "ekf"
 
     def __init__(self, origin: GeoOrigin, params=None):
         self.origin = origin
-        # preallocated numpy work arrays
-        self.P = np.zeros((15, 15))
-        self._F = np.eye(15)
-        self._tmp = np.zeros((15, 15))
-        self._tmp2 = np.zeros((15, 15))
-        self._diag = np.arange(15)
-        self._K = np.zeros(15)
-        self._dx = np.zeros(15)
+        # preallocated numpy work arrays; P is only ever changed in place (views stay valid)
+        self.P = np.zeros((N, N))
+        self._Pd = self.P.reshape(-1)[::N + 1]          # diagonal view
+        self._rows = [self.P[i] for i in range(N)]      # row views (P is symmetric)
+        self._F = np.eye(N)
+        self._Ff = self._F.reshape(-1)
+        self._FT = self._F.T
+        self._PT = self.P.T                             # Fortran-order view for BLAS
+        self._tmp = np.zeros((N, N))
+        self._h = np.zeros(N)
         self.load_params(params)
         self.reset()
 
@@ -150,6 +173,7 @@ class EkfEstimator(Estimator):
         lim = PARAM_INFO
         v = {n: _clamp(_param(params, n), lim[n][0], lim[n][1]) for n in DEFAULTS}
         self.gate = v["EKF_GATE"]
+        self._gate2 = self.gate * self.gate
         self.gyro_noise = v["EKF_GYRO_NOISE"]
         self.acc_noise = v["EKF_ACC_NOISE"]
         self.gbias_noise = v["EKF_GBIAS_NOISE"]
@@ -158,9 +182,12 @@ class EkfEstimator(Estimator):
         self.gps_v_noise = v["EKF_GPS_V_NOISE"]
         self.baro_noise = v["EKF_BARO_NOISE"]
         self.mag_noise = v["EKF_MAG_NOISE"]
+        self.mage_noise = v["EKF_MAGE_NOISE"]
         self.pos_sigma_max = v["EKF_POS_SIG_MAX"]
+        self._ph_max = self.pos_sigma_max * self.pos_sigma_max
         self.dr_timeout = v["EKF_DR_TIMEOUT"]
         self.cov_dt = 1.0 / v["EKF_COV_HZ"]
+        self._cov_due = self.cov_dt - 1e-9
         dec = math.radians(_param(params, "EST_MAG_DEC"))
         self._dec = dec
         self._dec_c = math.cos(dec)
@@ -172,21 +199,33 @@ class EkfEstimator(Estimator):
         self._t_align = math.inf
         self._acc_sum = [0.0, 0.0, 0.0, 0]
         self._t_last: float | None = None
-        self._t_mag_fused = -math.inf
         self._p = [0.0, 0.0, 0.0]
         self._v = [0.0, 0.0, 0.0]
         self._q = (1.0, 0.0, 0.0, 0.0)
         self._R = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
         self._bg = [0.0, 0.0, 0.0]
         self._ba = [0.0, 0.0, 0.0]
+        self._m = [0.0, 0.0, 0.0]
+        self._have_field = False
         self._omega = (0.0, 0.0, 0.0)
         self._acc = (0.0, 0.0, 0.0)
         self.P.fill(0.0)
+        self._ph = math.inf              # P[0,0] + P[1,1], refreshed whenever P changes
+        self._attv = math.inf            # max(P[6,6], P[7,7])
+        self._ncov = 0
+        self._bad = False
         # covariance prediction accumulators
         self._acc_T = 0.0
         self._dvx = self._dvy = self._dvz = 0.0
-        self._qv = 0.0
-        self._qa = 0.0
+        self._dt2 = 0.0
+        # magnetometer accumulator (samples rotated into NED)
+        self._t_mag_fused = -math.inf
+        self._msum = [0.0, 0.0, 0.0]
+        self._mn = 0
+        # barometer accumulator (innovations + running correction sum at the sample)
+        self._t_baro_fused = -math.inf
+        self._bsum = 0.0
+        self._bn = 0
         # delayed-state history: (t, p - S_p, v - S_v), S = running sum of applied p/v corrections
         self._hist = [None] * _HIST_LEN
         self._hi = 0
@@ -216,25 +255,23 @@ class EkfEstimator(Estimator):
     def accel_bias(self):
         return tuple(self._ba)
 
+    @property
+    def mag_field(self):
+        return tuple(self._m)
+
     def sigmas(self):
-        d = np.sqrt(np.maximum(np.diagonal(self.P), 0.0))
-        return ([float(x) for x in d[0:3]], [float(x) for x in d[3:6]], [float(x) for x in d[6:9]])
+        d = np.sqrt(np.maximum(self._Pd, 0.0)).tolist()
+        return d[0:3], d[3:6], d[6:9]
 
     def _pos_ok(self, t: float) -> bool:
-        if not (self._aligned and self._have_gps):
-            return False
-        if t - self._t_gps > self.dr_timeout:
-            return False
-        ph = self.P[0, 0] + self.P[1, 1]
-        return ph < self.pos_sigma_max * self.pos_sigma_max
+        return (self._aligned and self._have_gps and t - self._t_gps <= self.dr_timeout
+                and self._ph < self.pos_sigma_max * self.pos_sigma_max)
 
     def health(self) -> dict[str, bool]:
         t = self._t_last if self._t_last is not None else -math.inf
-        P = self.P
-        att = self._aligned and max(P[6, 6], P[7, 7]) < _ATT_SIGMA_OK * _ATT_SIGMA_OK
+        att = self._aligned and self._attv < _ATT_SIGMA_OK * _ATT_SIGMA_OK
         pos = self._pos_ok(t)
         gps = t - self._t_gps < _GPS_TIMEOUT_S
-        att, pos = bool(att), bool(pos)
         return {"attitude": att, "position": pos, "gps": gps,
                 "ready": att and pos and gps and t - self._t_align >= _READY_S}
 
@@ -275,7 +312,18 @@ class EkfEstimator(Estimator):
             n = -n
         w, x, y, z = w * n, x * n, y * n, z * n
         self._q = (w, x, y, z)
-        self._R = rotation_tuple(w, x, y, z)
+        xx, yy, zz = x * x, y * y, z * z
+        xy, xz, yz, wx, wy, wz = x * y, x * z, y * z, w * x, w * y, w * z
+        self._R = (1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy),
+                   2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx),
+                   2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy))
+
+    def _refresh(self) -> None:
+        """Cached P-derived health figures (P changed)."""
+        P = self.P
+        self._ph = P.item(0) + P.item(N + 1)
+        a, b = P.item(6 * (N + 1)), P.item(7 * (N + 1))
+        self._attv = a if a > b else b
 
     def _try_align(self, frame: SensorFrame) -> None:
         t = frame.time_s
@@ -289,7 +337,8 @@ class EkfEstimator(Estimator):
             s[2] += f[2]
             s[3] += 1
         m = frame.mag_frd_gauss
-        have_mag = m is not None and _finite3(m) and (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) > 1e-8
+        have_mag = (m is not None and _finite3(m)
+                    and (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) > _MAG_MIN_N * _MAG_MIN_N)
         if s[3] == 0 or t - self._t0 < _ALIGN_S:
             return
         if not (have_mag or t - self._t0 >= _MAG_WAIT_S):
@@ -327,6 +376,27 @@ class EkfEstimator(Estimator):
         P[A0 + 2, A0 + 2] = yaw_var
         self._aligned = True
         self._t_align = t
+        self._refresh()
+
+    def _init_field(self, zn: float, ze: float, zd: float) -> None:
+        """Earth-field states from the NED-rotated field mean z (tilt converged). The horizontal
+        part is turned to the declination (the azimuth of z is off by the yaw error, which the
+        first fusions then correct); the tilt error is in z: m_true = z - [z]x dtheta_tilt, so the
+        field error is given that correlation (cross-covariance -[z]x P_tilt,x) plus
+        _FIELD_SIGMA0 on each axis."""
+        mh = math.sqrt(zn * zn + ze * ze)
+        mn, me, md = mh * self._dec_c, mh * self._dec_s, zd
+        self._m = [mn, me, md]
+        M = np.array(((0.0, -md), (md, 0.0), (-me, mn)))      # [m]x, north/east rotation columns
+        P = self.P
+        P[M0:M0 + 3, :] = 0.0
+        P[:, M0:M0 + 3] = 0.0
+        C = -M @ P[A0:A0 + 2, :]
+        P[M0:M0 + 3, :] = C
+        P[:, M0:M0 + 3] = C.T
+        P[M0:M0 + 3, M0:M0 + 3] = (M @ P[A0:A0 + 2, A0:A0 + 2] @ M.T
+                                   + (_FIELD_SIGMA0 ** 2) * np.eye(3))
+        self._have_field = True
 
     # history of the nominal p, v (minus the running correction sum) for the delayed GPS
     def _push_hist(self, t: float) -> None:
@@ -363,60 +433,70 @@ class EkfEstimator(Estimator):
         T = self._acc_T
         if T <= 0.0:
             return
-        F = self._F
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = self._R
         dvx, dvy, dvz = self._dvx, self._dvy, self._dvz
-        # F = I + ...; only the off-diagonal blocks change
-        F[0, 3] = F[1, 4] = F[2, 5] = T
-        # dv' = dv - [dV]x dtheta - R T dba
-        F[3, 7] = dvz
-        F[3, 8] = -dvy
-        F[4, 6] = -dvz
-        F[4, 8] = dvx
-        F[5, 6] = dvy
-        F[5, 7] = -dvx
-        F[3:6, 12:15] = F[6:9, 9:12] = ((-r00 * T, -r01 * T, -r02 * T),
-                                        (-r10 * T, -r11 * T, -r12 * T),
-                                        (-r20 * T, -r21 * T, -r22 * T))
+        # F = I + (p <- T v) + (v <- -[dV]x dtheta - R T dba) + (dtheta <- -R T dbg)
+        a00, a01, a02 = -r00 * T, -r01 * T, -r02 * T
+        a10, a11, a12 = -r10 * T, -r11 * T, -r12 * T
+        a20, a21, a22 = -r20 * T, -r21 * T, -r22 * T
+        self._Ff[_F_IDX] = (T, T, T, dvz, -dvy, -dvz, dvx, dvy, -dvx,
+                            a00, a01, a02, a10, a11, a12, a20, a21, a22,
+                            a00, a01, a02, a10, a11, a12, a20, a21, a22)
         P, tmp = self.P, self._tmp
-        np.dot(F, P, out=tmp)
-        np.dot(tmp, F.T, out=P)
-        qv, qa = self._qv, self._qa
+        np.dot(self._F, P, out=tmp)
+        np.dot(tmp, self._FT, out=P)
+        dt2 = self._dt2
+        qv = self.acc_noise * self.acc_noise * dt2
+        qa = self.gyro_noise * self.gyro_noise * dt2
         qbg = self.gbias_noise * self.gbias_noise * T
         qba = self.abias_noise * self.abias_noise * T
-        d = self._diag
-        P[d, d] += (1e-9 * T, 1e-9 * T, 1e-9 * T, qv, qv, qv, qa, qa, qa,
-                    qbg, qbg, qbg, qba, qba, qba)
+        qm = self.mage_noise * self.mage_noise * T if self._have_field else 0.0
+        qp = 1e-9 * T
+        Pd = self._Pd
+        np.add(Pd, (qp, qp, qp, qv, qv, qv, qa, qa, qa, qbg, qbg, qbg, qba, qba, qba,
+                    qm, qm, qm), out=Pd)
         self._acc_T = 0.0
         self._dvx = self._dvy = self._dvz = 0.0
-        self._qv = self._qa = 0.0
-        self._fix_cov()
+        self._dt2 = 0.0
+        self._ncov += 1
+        if self._ncov >= _SYM_EVERY:
+            self._ncov = 0
+            self._fix_cov()
+        self._refresh()
 
     def _fix_cov(self) -> None:
-        P, tmp = self.P, self._tmp2
+        P, tmp = self.P, self._tmp
         np.add(P, P.T, out=tmp)
         np.multiply(tmp, 0.5, out=P)
-        d = self._diag
-        dg = P[d, d]
-        if dg.min() < _VAR_MIN or dg.max() > _VAR_MAX:
-            np.clip(dg, _VAR_MIN, _VAR_MAX, out=dg)
-            P[d, d] = dg
+        d = self._Pd
+        lo, hi = d.min(), d.max()
+        if not (lo - lo == 0.0 and hi - hi == 0.0):
+            self._bad = True
+        elif lo < _VAR_MIN or hi > _VAR_MAX:
+            np.clip(d, _VAR_MIN, _VAR_MAX, out=d)
 
-    def _inject(self, dx) -> None:
-        """Add the error-state correction dx (numpy 15) to the nominal state."""
+    def _inject(self, k, y: float):
+        """Add the error-state correction dx = k * y (k: 18 floats) to the nominal state; returns
+        the attitude part of dx."""
         p, v, S = self._p, self._v, self._S
-        for i in range(3):
-            a = float(dx[i])
-            b = float(dx[3 + i])
-            p[i] += a
-            v[i] += b
-            S[i] += a
-            S[3 + i] += b
-        ax, ay, az = float(dx[6]), float(dx[7]), float(dx[8])
+        a, b, c = k[0] * y, k[1] * y, k[2] * y
+        p[0] += a
+        p[1] += b
+        p[2] += c
+        S[0] += a
+        S[1] += b
+        S[2] += c
+        a, b, c = k[3] * y, k[4] * y, k[5] * y
+        v[0] += a
+        v[1] += b
+        v[2] += c
+        S[3] += a
+        S[4] += b
+        S[5] += c
+        ax, ay, az = k[6] * y, k[7] * y, k[8] * y
         if ax != 0.0 or ay != 0.0 or az != 0.0:
             # q <- exp(dtheta) * q (dtheta in NED)
-            a2 = ax * ax + ay * ay + az * az
-            an = math.sqrt(a2)
+            an = math.sqrt(ax * ax + ay * ay + az * az)
             ha = 0.5 * an
             sc = math.sin(ha) / an if an > 1e-12 else 0.5
             dw, ex, ey, ez = math.cos(ha), ax * sc, ay * sc, az * sc
@@ -426,54 +506,76 @@ class EkfEstimator(Estimator):
                         dw * qy - ex * qz + ey * qw + ez * qx,
                         dw * qz + ex * qy - ey * qx + ez * qw)
         bg, ba = self._bg, self._ba
-        for i in range(3):
-            bg[i] = _clamp(bg[i] + float(dx[9 + i]), -_GBIAS_MAX, _GBIAS_MAX)
-            ba[i] = _clamp(ba[i] + float(dx[12 + i]), -_ABIAS_MAX, _ABIAS_MAX)
+        for b, j, lim in ((bg, 9, _GBIAS_MAX), (ba, 12, _ABIAS_MAX)):
+            x0, x1, x2 = b[0] + k[j] * y, b[1] + k[j + 1] * y, b[2] + k[j + 2] * y
+            b[0] = x0 if -lim <= x0 <= lim else (lim if x0 > 0.0 else -lim)
+            b[1] = x1 if -lim <= x1 <= lim else (lim if x1 > 0.0 else -lim)
+            b[2] = x2 if -lim <= x2 <= lim else (lim if x2 > 0.0 else -lim)
+        if self._have_field:
+            m = self._m
+            m[0] += k[15] * y
+            m[1] += k[16] * y
+            m[2] += k[17] * y
+        return ax, ay, az
 
     def _fuse_unit(self, i: int, y: float, r: float, force: bool = False):
         """Scalar update of state i with innovation y and noise variance r. Returns the test ratio
         (negative if rejected)."""
-        P = self.P
-        S = P[i, i] + r
-        ratio = y * y / (self.gate * self.gate * S)
+        row = self._rows[i]                      # = P[:, i] (symmetric)
+        S = row.item(i) + r
+        ratio = y * y / (self._gate2 * S)
         if ratio > 1.0 and not force:
             return -ratio
-        K = self._K
-        np.divide(P[:, i], S, out=K)
-        np.multiply(K, y, out=self._dx)
-        # P <- P - K P[i, :]
-        np.outer(K, P[i, :], out=self._tmp)
-        np.subtract(P, self._tmp, out=P)
-        self._inject(self._dx)
+        k = row.copy()                           # P h (h = e_i); K = k / S
+        _dger(-1.0 / S, k, k, a=self._PT, overwrite_a=1)     # P <- P - k k^T / S, in place
+        self._inject(k.tolist(), y / S)
+        self._refresh()
         return ratio
 
-    def _fuse_att_row(self, h0, h1, h2, y: float, r: float):
-        P = self.P
-        PHt = P[:, A0] * h0 + P[:, A0 + 1] * h1 + P[:, A0 + 2] * h2
-        S = h0 * PHt[A0] + h1 * PHt[A0 + 1] + h2 * PHt[A0 + 2] + r
-        ratio = y * y / (self.gate * self.gate * S)
-        if ratio > 1.0:
-            return -ratio
-        K = self._K
-        np.divide(PHt, S, out=K)
-        np.multiply(K, y, out=self._dx)
-        np.outer(K, PHt, out=self._tmp)
-        np.subtract(P, self._tmp, out=P)
-        self._inject(self._dx)
-        return ratio
+    def _h_ratio(self, h, idx, val, y: float, r: float):
+        """(test ratio, S, P h) of a measurement row h (nonzero entries idx -> val)."""
+        for i, x in zip(idx, val):
+            h[i] = x
+        pht = self.P.dot(h)
+        S = r
+        for i, x in zip(idx, val):
+            h[i] = 0.0
+            S += x * pht.item(i)
+        return y * y / (self._gate2 * S), S, pht
+
+    def _fuse_h(self, idx, val, y: float, r: float, force: bool = False):
+        """Scalar update with a sparse measurement row h; returns (test ratio, injected dtheta);
+        the ratio is negative if rejected."""
+        ratio, S, pht = self._h_ratio(self._h, idx, val, y, r)
+        if ratio > 1.0 and not force:
+            return -ratio, None
+        _dger(-1.0 / S, pht, pht, a=self._PT, overwrite_a=1)     # P <- P - P h h^T P / S
+        dth = self._inject(pht.tolist(), y / S)
+        self._refresh()
+        return ratio, dth
 
     def _reset_horiz(self, n, e, vn, ve, tf: float, var_p: float, var_v: float) -> None:
         px, py, _, vx, vy, _ = self._lookup(tf)
-        dx = self._dx
-        dx.fill(0.0)
+        dx = [0.0] * N
         dx[0], dx[1], dx[3], dx[4] = n - px, e - py, vn - vx, ve - vy
-        self._inject(dx)
+        self._inject(dx, 1.0)
         P = self.P
         for i in (0, 1, 3, 4):
             P[i, :] = 0.0
             P[:, i] = 0.0
         P[0, 0] = P[1, 1] = var_p
         P[3, 3] = P[4, 4] = var_v
+        self._refresh()
+
+    def _set_z(self, z: float, var: float) -> None:
+        dx = [0.0] * N
+        dx[2] = z
+        self._inject(dx, 1.0)
+        P = self.P
+        P[2, :] = 0.0
+        P[:, 2] = 0.0
+        P[2, 2] = var
+        self._have_z = True
 
     def _gps(self, g, t: float) -> None:
         self._t_gps_rx = t
@@ -493,12 +595,8 @@ class EkfEstimator(Estimator):
         if not self._have_gps:
             self._reset_horiz(n, e, vn, ve, tf, rh, rvel)
             if not self._have_z:
-                px, py, pz, _, _, _ = self._lookup(tf)
-                self._dx.fill(0.0)
-                self._dx[2] = d - pz
-                self._inject(self._dx)
-                self.P[2, 2] = rv
-                self._have_z = True
+                pz = self._lookup(tf)[2]
+                self._set_z(d - pz, rv)
             self._have_gps = True
             self._t_gps = t
             return
@@ -515,8 +613,9 @@ class EkfEstimator(Estimator):
         # horizontal position
         px, py, pz, _, _, _ = self._lookup(tf)
         en, ee = n - px, e - py
-        Sh = max(self.P[0, 0], self.P[1, 1]) + rh
-        ratio_h = (en * en + ee * ee) / (self.gate * self.gate * Sh)
+        P = self.P
+        Sh = max(P.item(0), P.item(N + 1)) + rh
+        ratio_h = (en * en + ee * ee) / (self._gate2 * Sh)
         self.test_ratio["pos_h"] = ratio_h
         if ratio_h > 1.0:
             self.rejected["gps_pos"] += 1
@@ -546,64 +645,108 @@ class EkfEstimator(Estimator):
         z = self.origin.alt_amsl_m - alt
         self._t_baro = t
         if not self._have_z:
-            self._dx.fill(0.0)
-            self._dx[2] = z - self._p[2]
-            self._inject(self._dx)
-            self.P[2, 2] = self.baro_noise * self.baro_noise
-            self._have_z = True
+            self._set_z(z - self._p[2], self.baro_noise * self.baro_noise)
+            self._refresh()
             return
-        r = self._fuse_unit(P0 + 2, z - self._p[2], self.baro_noise * self.baro_noise)
-        if r < 0.0:
-            self.rejected["baro"] += 1
-        self.test_ratio["pos_v"] = abs(r)
+        self._bsum += z - self._p[2] + self._S[2]
+        self._bn += 1
 
-    def _mag(self, m) -> None:
-        mx, my, mz = m
-        mn2 = mx * mx + my * my + mz * mz
-        if not (mn2 - mn2 == 0.0 and mn2 > 1e-8):
+    def _mag_fuse(self, t: float) -> None:
+        """Fuse the mean of the NED-rotated samples since the last fusion (3 sequential axes, the
+        first rejected axis stops the fusion), then the declination pseudo-measurement."""
+        n = self._mn
+        s = self._msum
+        zn, ze, zd = s[0] / n, s[1] / n, s[2] / n
+        self._msum = [0.0, 0.0, 0.0]
+        self._mn = 0
+        if not self._have_field:
+            if self._attv < _FIELD_INIT_TILT_SIG * _FIELD_INIT_TILT_SIG and t - self._t_align > 5.0:
+                self._init_field(zn, ze, zd)
+                self._refresh()
+            else:
+                self._mag_heading(zn, ze, zd, n)
             return
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = self._R
-        mn = r00 * mx + r01 * my + r02 * mz
-        me = r10 * mx + r11 * my + r12 * mz
-        md = r20 * mx + r21 * my + r22 * mz
+        r = self.mag_noise * self.mag_noise / n
+        m = self._m
+        worst = 0.0
+        # z = m + [m]x dtheta: after each axis' correction the sample mean is re-rotated with the
+        # corrected attitude (z <- exp(dtheta) z) and the next axis uses the corrected field
+        for axis in range(3):
+            mn, me, md = m
+            if axis == 0:
+                idx, val, y = (A0 + 1, A0 + 2, M0), (-md, me, 1.0), zn - mn
+            elif axis == 1:
+                idx, val, y = (A0, A0 + 2, M0 + 1), (md, -mn, 1.0), ze - me
+            else:
+                idx, val, y = (A0, A0 + 1, M0 + 2), (-me, mn, 1.0), zd - md
+            ratio, dth = self._fuse_h(idx, val, y, r)
+            if ratio < 0.0:
+                self.rejected["mag"] += 1
+                worst = -ratio
+                break
+            worst = max(worst, ratio)
+            ax, ay, az = dth
+            zn, ze, zd = (zn + ay * zd - az * ze, ze + az * zn - ax * zd,
+                          zd + ax * ze - ay * zn)
+        self.test_ratio["mag"] = worst
+        # declination: the field's azimuth is EST_MAG_DEC
+        mn, me = m[0], m[1]
         mh2 = mn * mn + me * me
-        if mh2 < 0.01 * mn2:
+        if mh2 > 1e-6:
+            c, s_ = self._dec_c, self._dec_s
+            err = math.atan2(me * c - mn * s_, mn * c + me * s_)     # azimuth - dec
+            self._fuse_h((M0, M0 + 1), (-me / mh2, mn / mh2), -err, _DEC_NOISE * _DEC_NOISE,
+                         force=True)
+
+    def _mag_heading(self, mn: float, me: float, md: float, n: int) -> None:
+        """Until the tilt has converged: yaw-only fusion (PX4 321-yaw style) of the heading of the
+        NED-rotated field mean minus the declination (cannot disturb roll/pitch). Jacobian of the
+        Euler yaw w.r.t. the NED rotation error: d psi = dth_d + tan(theta) (cos(psi) dth_n +
+        sin(psi) dth_e); the tilt uncertainty times the field's tilt sensitivity (m_d / m_h)
+        counts as extra measurement noise."""
+        mh2 = mn * mn + me * me
+        if mh2 < 0.01 * (mh2 + md * md):
             return
         c, s = self._dec_c, self._dec_s
-        # heading of the estimated-NED horizontal field minus declination = est - true yaw
-        err = math.atan2(me * c - mn * s, mn * c + me * s)
-        # yaw-only fusion (PX4 321-yaw style): err = psi_est - psi_mag (psi_mag tilt-compensated
-        # with the estimated roll/pitch). Jacobian of the Euler yaw w.r.t. the NED rotation error:
-        # d psi = dth_d + tan(theta) (cos(psi) dth_n + sin(psi) dth_e). The exact linearisation
-        # (which also lets the field correct tilt) made tilt/accel bias drift along the
-        # unobservable directions in hover, so tilt is left to GPS velocity + accelerometer.
-        sth = -r20
-        cth2 = 1.0 - sth * sth
+        err = math.atan2(me * c - mn * s, mn * c + me * s)       # est - true yaw
+        r20 = self._R[6]
+        cth2 = 1.0 - r20 * r20
         if cth2 < 0.01:
             return
-        tth = sth / math.sqrt(cth2)
-        cps, sps = r00, r10
+        tth = -r20 / math.sqrt(cth2)
+        cps, sps = self._R[0], self._R[3]
         nps = math.sqrt(cps * cps + sps * sps)
         if nps > 1e-9:
             cps, sps = cps / nps, sps / nps
-        # the residual also moves with the tilt error (through the vertical field, factor m_d/mh):
-        # count the current tilt uncertainty as extra (decorrelated) measurement noise
         k = md / mh2
         P = self.P
-        # one fusion stands for the MAG_FUSE_PERIOD_S of samples it replaces (~10 at 100 Hz)
-        rr = (self.mag_noise * self.mag_noise / mh2 * MAG_NOISE_SCALE
-              + k * k * (mn * mn * P[A0, A0] + me * me * P[A0 + 1, A0 + 1]))
-        ratio = self._fuse_att_row(tth * cps, tth * sps, 1.0, -err, rr)
+        rr = (self.mag_noise * self.mag_noise / (mh2 * n)
+              + k * k * (mn * mn * P.item(A0 * (N + 1)) + me * me * P.item((A0 + 1) * (N + 1))))
+        ratio, _ = self._fuse_h((A0, A0 + 1, A0 + 2), (tth * cps, tth * sps, 1.0), -err, rr)
         if ratio < 0.0:
             self.rejected["mag"] += 1
         self.test_ratio["mag"] = abs(ratio)
 
+    def _baro_fuse(self) -> None:
+        """Fuse the mean of the barometer innovations since the last fusion (noise / n). Each
+        innovation was taken against the nominal height at its sample time; corrections applied
+        since then (running sum S) are taken off, as for the delayed GPS."""
+        n = self._bn
+        y = self._bsum / n - self._S[2]
+        self._bsum = 0.0
+        self._bn = 0
+        r = self._fuse_unit(P0 + 2, y, self.baro_noise * self.baro_noise / n)
+        if r < 0.0:
+            self.rejected["baro"] += 1
+        self.test_ratio["pos_v"] = abs(r)
+
     def _estimate(self, t: float) -> Estimate:
-        h_pos = self._pos_ok(t)
-        return Estimate(time_s=t, pos_ned_m=tuple(self._p), vel_ned_m_s=tuple(self._v),
-                        q_ned_frd=self._q, omega_frd_rad_s=self._omega,
-                        accel_ned_m_s2=self._acc, valid_attitude=self._aligned,
-                        valid_position=h_pos)
+        return Estimate(t, tuple(self._p), tuple(self._v), self._q, self._omega, self._acc,
+                        self._aligned, self._pos_ok(t))
+
+    def _invalid(self, t: float) -> Estimate:
+        return Estimate(t, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), self._q, (0.0, 0.0, 0.0),
+                        (0.0, 0.0, 0.0), False, False)
 
     # -- the per-frame step -------------------------------------------------------------------
     def update(self, frame: SensorFrame) -> Estimate:
@@ -613,15 +756,11 @@ class EkfEstimator(Estimator):
             return self._estimate(self._t_last if self._t_last is not None else 0.0)
         if not self._aligned:
             self._try_align(frame)
-            if not self._aligned:
-                self._t_last = t
-                return Estimate(time_s=t, pos_ned_m=(0.0, 0.0, 0.0), vel_ned_m_s=(0.0, 0.0, 0.0),
-                                q_ned_frd=self._q, omega_frd_rad_s=(0.0, 0.0, 0.0),
-                                valid_attitude=False, valid_position=False)
             self._t_last = t
+            if not self._aligned:
+                return self._invalid(t)
             self._push_hist(t)
-        tl = self._t_last
-        dt = t - tl
+        dt = t - self._t_last
         gx, gy, gz = frame.gyro_frd_rad_s
         fx, fy, fz = frame.accel_frd_m_s2
         s = gx + gy + gz + fx + fy + fz
@@ -633,48 +772,57 @@ class EkfEstimator(Estimator):
             fx -= ba[0]
             fy -= ba[1]
             fz -= ba[2]
-            r00, r01, r02, r10, r11, r12, r20, r21, r22 = self._R
-            # specific force in NED with the attitude at the start of the step
-            an = r00 * fx + r01 * fy + r02 * fz
-            ae = r10 * fx + r11 * fy + r12 * fz
-            ad = r20 * fx + r21 * fy + r22 * fz
             # attitude: q <- q * exp(w dt)
             ox, oy, oz = wx * dt, wy * dt, wz * dt
             on = math.sqrt(ox * ox + oy * oy + oz * oz)
             if on > 1e-15:
+                # specific force at mid-step, in the end-of-step body axes (second order):
+                # R_mid f = R_end exp(-w dt / 2) f ~ R_end (f - (w dt / 2) x f)
+                hx, hy, hz = 0.5 * ox, 0.5 * oy, 0.5 * oz
+                fx, fy, fz = (fx - (hy * fz - hz * fy), fy - (hz * fx - hx * fz),
+                              fz - (hx * fy - hy * fx))
                 ha = 0.5 * on
                 sc = math.sin(ha) / on
                 dw, dx, dy, dz = math.cos(ha), ox * sc, oy * sc, oz * sc
                 qw, qx, qy, qz = self._q
-                self._set_q(qw * dw - qx * dx - qy * dy - qz * dz,
-                            qw * dx + qx * dw + qy * dz - qz * dy,
-                            qw * dy - qx * dz + qy * dw + qz * dx,
-                            qw * dz + qx * dy - qy * dx + qz * dw)
-                # average the start/end rotation for the specific force (second order)
+                w = qw * dw - qx * dx - qy * dy - qz * dz
+                x = qw * dx + qx * dw + qy * dz - qz * dy
+                y = qw * dy - qx * dz + qy * dw + qz * dx
+                z = qw * dz + qx * dy - qy * dx + qz * dw
+                n = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
+                if w < 0.0:
+                    n = -n
+                w, x, y, z = w * n, x * n, y * n, z * n
+                self._q = (w, x, y, z)
+                xx, yy, zz = x * x, y * y, z * z
+                xy, xz, yz, wx_, wy_, wz_ = x * y, x * z, y * z, w * x, w * y, w * z
+                r00, r01, r02 = 1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz_), 2.0 * (xz + wy_)
+                r10, r11, r12 = 2.0 * (xy + wz_), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx_)
+                r20, r21, r22 = 2.0 * (xz - wy_), 2.0 * (yz + wx_), 1.0 - 2.0 * (xx + yy)
+                self._R = (r00, r01, r02, r10, r11, r12, r20, r21, r22)
+            else:
                 r00, r01, r02, r10, r11, r12, r20, r21, r22 = self._R
-                an = 0.5 * (an + r00 * fx + r01 * fy + r02 * fz)
-                ae = 0.5 * (ae + r10 * fx + r11 * fy + r12 * fz)
-                ad = 0.5 * (ad + r20 * fx + r21 * fy + r22 * fz)
-            ax, ay, az = an, ae, ad + G
-            self._acc = (ax, ay, az)
+            an = r00 * fx + r01 * fy + r02 * fz
+            ae = r10 * fx + r11 * fy + r12 * fz
+            ad = r20 * fx + r21 * fy + r22 * fz
+            az = ad + G
+            self._acc = (an, ae, az)
             p, v = self._p, self._v
             h = 0.5 * dt * dt
-            p[0] += v[0] * dt + ax * h
-            p[1] += v[1] * dt + ay * h
+            p[0] += v[0] * dt + an * h
+            p[1] += v[1] * dt + ae * h
             p[2] += v[2] * dt + az * h
-            v[0] += ax * dt
-            v[1] += ay * dt
+            v[0] += an * dt
+            v[1] += ae * dt
             v[2] += az * dt
-            # covariance accumulators
-            self._acc_T += dt
+            # covariance accumulators (noise: per-sample variance x dt^2, summed)
             self._dvx += an * dt
             self._dvy += ae * dt
             self._dvz += ad * dt
-            sa = self.acc_noise * dt
-            sg = self.gyro_noise * dt
-            self._qv += sa * sa
-            self._qa += sg * sg
-            if self._acc_T >= self.cov_dt - 1e-9:
+            self._dt2 += dt * dt
+            T = self._acc_T + dt
+            self._acc_T = T
+            if T >= self._cov_due:
                 self._predict_cov()
         else:
             self.frames_skipped += 1
@@ -682,12 +830,25 @@ class EkfEstimator(Estimator):
                 self._t_last = t
         # --- aiding
         m = frame.mag_frd_gauss
-        if m is not None and t - self._t_mag_fused >= MAG_FUSE_PERIOD_S:
-            self._t_mag_fused = t          # heading needs no 100 Hz: fuse at 10 Hz (cost)
-            self._mag(m)
+        if m is not None:
+            mx, my, mz = m
+            mm = mx * mx + my * my + mz * mz
+            if mm - mm == 0.0 and mm > _MAG_MIN_N * _MAG_MIN_N:
+                r00, r01, r02, r10, r11, r12, r20, r21, r22 = self._R
+                s_ = self._msum
+                s_[0] += r00 * mx + r01 * my + r02 * mz
+                s_[1] += r10 * mx + r11 * my + r12 * mz
+                s_[2] += r20 * mx + r21 * my + r22 * mz
+                self._mn += 1
+        if self._mn and t - self._t_mag_fused >= MAG_FUSE_PERIOD_S:
+            self._t_mag_fused = t
+            self._mag_fuse(t)
         ba_ = frame.baro_alt_m
         if ba_ is not None and ba_ - ba_ == 0.0:
             self._baro(ba_, t)
+        if self._bn and t - self._t_baro_fused >= BARO_FUSE_PERIOD_S:
+            self._t_baro_fused = t
+            self._baro_fuse()
         g = frame.gps
         if g is not None:
             self._gps(g, t)
@@ -702,12 +863,20 @@ class EkfEstimator(Estimator):
         # --- sanity
         p, v, q = self._p, self._v, self._q
         chk = p[0] + p[1] + p[2] + v[0] + v[1] + v[2] + q[0] + q[1] + q[2] + q[3]
-        if chk - chk != 0.0 or not np.isfinite(self.P[0, 0] + self.P[7, 7] + self.P[14, 14]):
+        if chk - chk != 0.0 or self._bad:
             n_nan = self.resets["nan"] + 1
             self.reset()
             self.resets["nan"] = n_nan
-            return Estimate(time_s=t, pos_ned_m=(0.0, 0.0, 0.0), vel_ned_m_s=(0.0, 0.0, 0.0),
-                            q_ned_frd=(1.0, 0.0, 0.0, 0.0), omega_frd_rad_s=(0.0, 0.0, 0.0),
-                            valid_attitude=False, valid_position=False)
-        self._push_hist(t)
-        return self._estimate(t)
+            return Estimate(t, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0),
+                            (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), False, False)
+        # history (inline _push_hist) and the estimate (inline _pos_ok)
+        S = self._S
+        i = self._hi
+        self._hist[i] = (t, p[0] - S[0], p[1] - S[1], p[2] - S[2],
+                         v[0] - S[3], v[1] - S[4], v[2] - S[5])
+        self._hi = i + 1 if i + 1 < _HIST_LEN else 0
+        if self._hn < _HIST_LEN:
+            self._hn += 1
+        return Estimate(t, (p[0], p[1], p[2]), (v[0], v[1], v[2]), q, self._omega, self._acc,
+                        True, self._have_gps and t - self._t_gps <= self.dr_timeout
+                        and self._ph < self._ph_max)

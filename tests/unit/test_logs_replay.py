@@ -6,6 +6,7 @@ import pytest
 
 from autopilot.app.offline import OfflineLoop
 from autopilot.estimation.complementary import ComplementaryEstimator
+from autopilot.estimation.ekf import EkfEstimator
 from autopilot.estimation.truth import TruthEstimator
 from autopilot.logs import open_logs, read_flight_log, replay_estimator
 from autopilot.logs.replay import OfflineRecorder
@@ -31,6 +32,7 @@ def fly(tmp_path, params, seconds_pre=2.0, seconds_flight=4.0):
 @pytest.mark.parametrize("params,factory", [
     ({"AHRS_EKF_TYPE": 10}, lambda L: TruthEstimator()),
     ({"AHRS_EKF_TYPE": 0}, lambda L: ComplementaryEstimator(L.ap.origin, L.ap.params)),
+    ({"AHRS_EKF_TYPE": 3}, lambda L: EkfEstimator(L.ap.origin, L.ap.params)),
 ])
 def test_replay_is_bit_identical(tmp_path, params, factory):
     L, logs = fly(tmp_path, params)
