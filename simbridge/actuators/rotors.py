@@ -92,19 +92,17 @@ class RotorSet:
     def speed_plan(self, w_cmd: list[float], n: int, dt: float) -> list[tuple[list, list]]:
         """Advance the motors over n substeps of dt like `plan`; per substep (W_mid, dW/dt), one
         float per rotor, for rotors whose axes move (tilt modules: the wrench needs the live
-        axis, simbridge.actuators.tilt). Same exact lag: W_mid = a_k W0 + (1 - a_k) Wc,
+        axis, simbridge.actuators.tilt). Same exact lag: W_mid = Wc + a_k (W0 - Wc),
         dW/dt = g_k (W0 - Wc)."""
         key = (n, dt)
         lin = self._lin_cache.get(key)
         if lin is None:
             coef, e_n = self._coefficients(n, dt)
-            lin = self._lin_cache[key] = (
-                [(float(c[4]), float(c[5]), float(c[3])) for c in coef], e_n)
+            lin = self._lin_cache[key] = ([(float(c[4]), float(c[3])) for c in coef], e_n)
         rows, e_n = lin
-        w0 = self.speed
-        out = [([a * x + b * y for x, y in zip(w0, w_cmd)], [g * (x - y) for x, y in zip(w0, w_cmd)])
-               for a, b, g in rows]
-        self.speed = [y + (x - y) * e_n for x, y in zip(w0, w_cmd)]
+        dw = [x - y for x, y in zip(self.speed, w_cmd)]             # W0 - Wc
+        out = [([y + a * z for y, z in zip(w_cmd, dw)], [g * z for z in dw]) for a, g in rows]
+        self.speed = [y + z * e_n for y, z in zip(w_cmd, dw)]
         return out
 
     def shaft_power_w(self) -> float:

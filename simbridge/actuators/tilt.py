@@ -78,6 +78,8 @@ class TiltActuators:
             self.qadr = [int(model.jnt_qposadr[j]) for j in jid]
             self.vadr = [int(model.jnt_dofadr[j]) for j in jid]
             self.lead = [g.lead_rad for g in servo_gains(tm, timestep_s)]
+            self._idx = [(self.qadr[i], self.vadr[i], self.qadr[n + i], self.vadr[n + i])
+                         for i in range(n)]
         self.reset()
 
     def reset(self, angles=None) -> None:
@@ -131,27 +133,53 @@ class TiltActuators:
         (q + dt qdot + dt^2 qddot / 2, W_end exact), H_ref the previous substep's H_end, so the
         impulses telescope and the momentum the rotors exchange with the body does not drift
         (ideal actuators: the first substep of a frame carries the jump of the axes)."""
-        n2 = 2 * self.n
         if self.ideal:
             if self._href is None:
                 self._href = self._momentum(self._start, [w - hdt * r for w, r in zip(wm, wd)])
             self._start = self.angles
             return self._wrench(self.angles, self.angles, wm, wd, hdt)
-        qadr, vadr, tgt, lead = self.qadr, self.vadr, self.target, self.lead
-        mid, end, cv = [], [], []
-        dt = 2.0 * hdt
-        for j in range(n2):
-            q0, v, acc = qp[qadr[j]], qv[vadr[j]], qa[vadr[j]]
-            x = q0 + hdt * v
-            e, lim = tgt[j] - x, lead[j]
-            cv.append(tgt[j] if -lim <= e <= lim else (x + lim if e > 0.0 else x - lim))
-            mid.append(x)
-            end.append(q0 + dt * (v + hdt * acc))
-        ctrl[:] = cv
         if self._href is None:
-            self._href = self._momentum([qp[k] for k in qadr],
+            self._href = self._momentum([qp[k] for k in self.qadr],
                                         [w - hdt * r for w, r in zip(wm, wd)])
-        return self._wrench(mid, end, wm, wd, hdt)
+        # one pass per module: servo controls (alpha, beta), mid and end angles, the vectors
+        tgt, lead, href, k1, sjr = self.target, self.lead, self._href, self.k1, self.sjr
+        cos, sin = math.cos, math.sin
+        dt = 2.0 * hdt
+        inv_dt = 1.0 / dt
+        ca_ctrl, cb_ctrl, u, h, e, hend = [], [], [], [], [], []
+        n = self.n
+        for i, (pa, va, pb, vb) in enumerate(self._idx):
+            v, acc = qv[va], qa[va]
+            q0 = qp[pa]
+            a = q0 + hdt * v
+            a1 = q0 + dt * (v + hdt * acc)
+            x, lim = tgt[i] - a, lead[i]
+            ca_ctrl.append(tgt[i] if -lim <= x <= lim else (a + lim if x > 0.0 else a - lim))
+            v, acc = qv[vb], qa[vb]
+            q0 = qp[pb]
+            b = q0 + hdt * v
+            b1 = q0 + dt * (v + hdt * acc)
+            x, lim = tgt[n + i] - b, lead[n + i]
+            cb_ctrl.append(tgt[n + i] if -lim <= x <= lim else (b + lim if x > 0.0 else b - lim))
+            c = cos(a)
+            gx, gy, gz = c * sin(b), sin(a), c * cos(b)
+            w = wm[i]
+            k = k1 * w * w
+            u += (k * gx, k * gy, k * gz)
+            c = cos(a1)
+            k = sjr[i] * (w + hdt * wd[i])
+            ex, ey, ez = k * c * sin(b1), k * sin(a1), k * c * cos(b1)
+            j = 3 * i
+            rx, ry, rz = href[j], href[j + 1], href[j + 2]
+            hend += (ex, ey, ez)
+            h += (0.5 * (ex + rx), 0.5 * (ey + ry), 0.5 * (ez + rz))
+            e += ((ex - rx) * inv_dt, (ey - ry) * inv_dt, (ez - rz) * inv_dt)
+        ctrl[:] = ca_ctrl + cb_ctrl
+        self._href = hend
+        vec = self._vec
+        vec[:] = u + h + e
+        np.dot(self._blk, vec, out=self._out)
+        return self._out.tolist()
 
     def _momentum(self, ang, w) -> list[float]:
         """Rotor momenta s J_r W g per module, base frames, flat."""

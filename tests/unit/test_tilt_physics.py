@@ -142,6 +142,28 @@ def test_hub_is_yaml_minus_moving_stages(bt, bti):
 
 
 # -- the wrench on live axes ------------------------------------------------------------------
+def test_mujoco_joints_turn_the_rotor_to_the_formula_axis(bt):
+    """The model's kinematics and sitl/tilt_modules.py agree: with the joints at (alpha, beta)
+    each rotor site's z axis (its thrust axis, in the alpha body) is thrust_dir_frd(i, a, b),
+    and the hinge axes are beta_axis_frd(i), alpha_axis_frd(i, beta)."""
+    tm = tilt_modules_of(bt)
+    sim = Simulator(bt)
+    m, d = sim.model, sim.data
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        ang = rng.uniform(-3.1, 3.1, 8)
+        sim.set_state(quat=[1, 0, 0, 0], servo_angles=ang)
+        for i in range(4):
+            sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"rotor{i}")
+            z = d.site_xmat[sid].reshape(3, 3)[:, 2]
+            assert np.allclose(z, tm.thrust_dir_frd(i, ang[i], ang[4 + i]), atol=1e-12)
+            assert np.allclose(d.site_xpos[sid] - d.xpos[1], tm.positions_frd_m[i], atol=1e-12)
+            ja = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"m{i}_alpha")
+            jb = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"m{i}_beta")
+            assert np.allclose(d.xaxis[jb], tm.beta_axis_frd(i), atol=1e-12)
+            assert np.allclose(d.xaxis[ja], tm.alpha_axis_frd(i, ang[4 + i]), atol=1e-12)
+
+
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_closed_form_wrench_ideal_actuators(bti, seed):
     """Rotors at the speeds of a random (f, alpha, beta) set: body acceleration and angular
