@@ -122,8 +122,11 @@ class VehicleApi(Protocol):
 
     def set_guided_target(self, pos_ned_m: Vec3 | None, vel_ned_m_s: Vec3 | None,
                           accel_ned_m_s2: Vec3 | None, yaw_rad: float | None,
-                          yaw_rate_rad_s: float | None) -> CommandResult:
-        """SET_POSITION_TARGET_*: streamed target in GUIDED. None = field ignored."""
+                          yaw_rate_rad_s: float | None,
+                          sample_time_s: float | None = None) -> CommandResult:
+        """SET_POSITION_TARGET_*: streamed target in GUIDED. None = field ignored.
+        Position + velocity (+ acceleration) is a trajectory sample valid at `sample_time_s`
+        (sim time; None = now), flown as sent, extrapolated to the current time."""
         ...
 
     def manual_control(self, x: float, y: float, z: float, r: float) -> None:
@@ -140,14 +143,22 @@ class VehicleApi(Protocol):
     def condition_yaw(self, yaw_rad: float, rate_rad_s: float, relative: bool,
                       direction: int) -> CommandResult: ...
 
-    def set_attitude_target(self, q_ned_frd, thrust: float | None) -> CommandResult:
+    def set_attitude_target(self, q_ned_frd, thrust: float | None,
+                            body_rates_frd_rad_s: Vec3 | None = None,
+                            thrust_body: Vec3 | None = None) -> CommandResult:
         """SET_ATTITUDE_TARGET in GUIDED: attitude (w, x, y, z) and ArduCopter's thrust (0.5 =
-        hold height, climb rate otherwise)."""
+        hold height, climb rate otherwise). Omnidirectional airframes only (the MAVLink layer
+        passes them only then): body rates as feed-forward (None = ignored) and PX4's
+        normalised thrust_body (FRD, -1..1 of the maximum total thrust; None = not set)."""
         ...
 
     def terminate_flight(self) -> CommandResult:
         """DO_FLIGHTTERMINATION: stop the motors at once."""
         ...
+
+    # optional (the MAVLink layer checks with getattr): inject_fault(spec) -> CommandResult for
+    # MAV_CMD_INJECT_FAILURE, spec as simbridge takes it (docs/faults.md) or
+    # {"motor": {"instance": k (1-based, 0 = all), "mode": "off" | "ok"}}
 
     # -- missions (the plans themselves live in autopilot.mission.store.MissionStore) ---------
     def mission_set_current(self, seq: int) -> CommandResult:

@@ -146,7 +146,9 @@ class AutoMixin:
             self.shaper.set_goal((ce[0] + leg.circle_r * math.cos(leg.angle0),
                                   ce[1] + leg.circle_r * math.sin(leg.angle0), ce[2]))
         elif leg.target is not None:
-            if self.mission.roi is None and c == mx.NAV_WAYPOINT and \
+            att = self.mission.attitude
+            fixed_yaw = self._omni and att is not None and att[2] is not None
+            if self.mission.roi is None and c == mx.NAV_WAYPOINT and not fixed_yaw and \
                     math.hypot(leg.target[0] - p[0], leg.target[1] - p[1]) > 3.0:
                 self._face(leg.target)               # WP_YAW_BEHAVIOR 2: face next waypoint
             self.shaper.set_goal(leg.target)
@@ -190,3 +192,8 @@ class AutoMixin:
             yaw, rel, direction = r.yaw_cmd
             r.yaw_cmd = None
             self._yaw_sp = wrap_pi(self._yaw_sp + direction * yaw) if rel else wrap_pi(yaw)
+        if r.attitude_yaw_cmd is not None:
+            # DO_MOUNT_CONTROL yaw (omnidirectional airframes; roll/pitch: full_pose.py)
+            yaw, r.attitude_yaw_cmd = r.attitude_yaw_cmd, None
+            if self._omni:
+                self._yaw_sp = wrap_pi(yaw)

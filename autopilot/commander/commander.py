@@ -8,6 +8,8 @@ Modes (ArduCopter numbers and behaviour):
   ALT_HOLD   sticks -> lean angles, yaw rate; throttle stick -> climb rate, centred = hold height
   LOITER / POSHOLD  sticks -> horizontal velocity in the heading frame; centred = hold position
   GUIDED     take-off, go-to (DO_REPOSITION), streamed position/velocity/acceleration targets
+             (position+velocity samples pass through unshaped: commander/full_pose.py),
+             attitude targets (omnidirectional airframes: full attitude, independent of position)
   LAND       descend (LAND_SPEED below LAND_ALT_LOW), hold x/y, disarm on touchdown
   RTL        climb to RTL_ALT, return home at WPNAV_SPEED, loiter RTL_LOIT_TIME, land, disarm
   BRAKE      stop and hold position
@@ -23,6 +25,7 @@ from autopilot.commander import geofence as gf
 from autopilot.commander import mission_exec as mx
 from autopilot.commander.auto_mode import ACCEL_LEAD_S, AutoMixin
 from autopilot.commander.failsafe_actions import FailsafeMixin
+from autopilot.commander.full_pose import FullPoseMixin
 from autopilot.commander.failsafe import FailsafeState
 from autopilot.commander.land_detector import LandDetector
 from autopilot.commander.prearm import POSITION_MODES, prearm_failures
@@ -44,7 +47,8 @@ STICK_TIMEOUT_WALL_S = 1.0
 
 
 def _sensor_health(fence_on: bool, breached: bool, have_frame: bool, have_baro: bool,
-                   gps_3d: bool, ahrs_ok: bool, prearm_ok: bool) -> SensorHealth:
+                   gps_3d: bool, ahrs_ok: bool, prearm_ok: bool,
+                   motors_ok: bool = True) -> SensorHealth:
     """SYS_STATUS sensor sets (present = enabled) for one combination of conditions."""
     present = {"GYRO", "ACCEL", "MAG", "ABS_PRESSURE", "GPS", "MOTOR_OUTPUTS", "BATTERY", "AHRS",
                "PREARM_CHECK"}
@@ -53,6 +57,8 @@ def _sensor_health(fence_on: bool, breached: bool, have_frame: bool, have_baro: 
     healthy = set() if breached else {"GEOFENCE"}        # ArduPilot: set unless breached
     if have_frame:
         healthy |= {"GYRO", "ACCEL", "MOTOR_OUTPUTS", "BATTERY", "MAG"}
+        if not motors_ok:                              # a motor failed (injected)
+            healthy.discard("MOTOR_OUTPUTS")
         if have_baro:
             healthy.add("ABS_PRESSURE")
     if gps_3d:
@@ -68,7 +74,7 @@ def _finite(*v) -> bool:
     return all(isinstance(x, (int, float)) and math.isfinite(x) for x in v)
 
 
-class Commander(FailsafeMixin, AutoMixin):
+class Commander(FullPoseMixin, FailsafeMixin, AutoMixin):
     def __init__(self, airframe: Airframe, params, origin: GeoOrigin, estimator_name: str,
                  wall_clock=time.monotonic, missions=None):
         self.af = airframe
@@ -128,6 +134,10 @@ class Commander(FailsafeMixin, AutoMixin):
         self.gcs_heartbeat_wall = lambda: None     # set by the loop: GcsService's last GCS beat
         self._guided_att: tuple | None = None       # (q, climb m/s, wall stamp) attitude target
         self._target_wall = -1e9                    # wall time of the last streamed target
+        self._pva = None                            # full_pose.PvaTarget: passthrough sample
+        self._pose_att = None                       # full_pose.PoseAttitude (omnidirectional)
+        self._att_rp = (0.0, 0.0)                   # omni roll/pitch reference
+        self.actuator_failures: frozenset[int] = frozenset()   # 0-based motors failed (injected)
         self._fs_check_t = 0.0
 
     # ------------------------------------------------------------------ helpers
@@ -162,8 +172,10 @@ class Commander(FailsafeMixin, AutoMixin):
         sx = v[0] * abs(v[0]) / (2 * a)
         sy = v[1] * abs(v[1]) / (2 * a)
         self.shaper.set_goal((p[0] + sx, p[1] + sy, p[2]))
-        self._yaw_sp = self._yaw()
+        if not self._omni:              # omni: the attitude reference (yaw included) continues
+            self._yaw_sp = self._yaw()
         self._guided_vel = None
+        self._pva = None
 
     def _mode_name(self, m: int) -> str:
         return CopterMode(m).name if m in CopterMode._value2member_map_ else str(m)
@@ -231,7 +243,10 @@ class Commander(FailsafeMixin, AutoMixin):
         self._rtl_phase = ""
         self._speed_xy_override = None
         self._hold_z = self._pos()[2]
-        self._yaw_sp = self._yaw()
+        if self._omni:
+            self._release_pose_attitude()           # the reference continues from the target
+        else:
+            self._yaw_sp = self._yaw()
         self._enter_position_hold()
         if m == CopterMode.RTL:
             self._rtl_phase, self._rtl_phase_t = "climb", self.time_s
@@ -268,6 +283,7 @@ class Commander(FailsafeMixin, AutoMixin):
         self.shaper.reset(p)
         self.shaper.set_goal((p[0], p[1], z))
         self._guided_vel = None
+        self._pva = None
         self.say(6, f"Takeoff to {alt_rel_m:.1f} m")
         return CommandResult.ok()
 
@@ -299,13 +315,14 @@ class Commander(FailsafeMixin, AutoMixin):
         if goal[2] > self.home_ned[2] + 0.5:
             return CommandResult(MavResult.DENIED, "Reposition: target below home")
         self._guided_vel = None
+        self._pva = None
         self.shaper.set_goal(goal)
         if yaw_rad is not None and _finite(yaw_rad):
             self._yaw_sp = wrap_pi(yaw_rad)
         return CommandResult.ok()
 
     def set_guided_target(self, pos_ned_m, vel_ned_m_s, accel_ned_m_s2, yaw_rad,
-                          yaw_rate_rad_s) -> CommandResult:
+                          yaw_rate_rad_s, sample_time_s: float | None = None) -> CommandResult:
         if self.mode != CopterMode.GUIDED:
             return CommandResult(MavResult.DENIED, "Target ignored: not in GUIDED")
         for v in (pos_ned_m, vel_ned_m_s, accel_ned_m_s2):
@@ -321,13 +338,19 @@ class Commander(FailsafeMixin, AutoMixin):
                 return CommandResult(MavResult.DENIED, "Target ignored: out of range")
             if vel_ned_m_s is None and accel_ned_m_s2 is None:
                 self._guided_vel = None
+                self._pva = None
                 self.shaper.set_goal(pos_ned_m)
+            elif vel_ned_m_s is not None:
+                # a trajectory sample: passthrough, extrapolated to now (full_pose.py)
+                self._set_pva_target(pos_ned_m, vel_ned_m_s, accel_ned_m_s2, sample_time_s)
             else:
                 self._guided_vel = None
-                self.shaper.reset(pos_ned_m, vel_ned_m_s or (0.0, 0.0, 0.0))
+                self._pva = None
+                self.shaper.reset(pos_ned_m, (0.0, 0.0, 0.0))
         elif vel_ned_m_s is not None or accel_ned_m_s2 is not None:
             self._guided_vel = (vel_ned_m_s or (0.0, 0.0, 0.0), accel_ned_m_s2, self.wall())
             self._guided_att = None
+            self._pva = None
         if yaw_rad is not None:
             self._yaw_sp = wrap_pi(yaw_rad)
             self._guided_yaw_rate = 0.0
@@ -404,7 +427,7 @@ class Commander(FailsafeMixin, AutoMixin):
         key = (bool(int(self._opt("FENCE_ENABLE", 0))), bool(self.fs.fence_breach),
                self.frame is not None, self.baro[0] is not None,
                self.last_gps is not None and self.last_gps.fix_type >= 3,
-               bool(self.est_health.get("attitude")), not fails)
+               bool(self.est_health.get("attitude")), not fails, not self.actuator_failures)
         sensors = self._health_cache.get(key)
         if sensors is None:
             sensors = self._health_cache[key] = _sensor_health(*key)
@@ -460,14 +483,15 @@ class Commander(FailsafeMixin, AutoMixin):
             self._check_failsafes()
         if not self.armed:
             self.landed_state = LandedState.ON_GROUND
-            return Setpoint(frame.time_s, SetpointKind.IDLE)
+            return self._with_attitude(Setpoint(frame.time_s, SetpointKind.IDLE), dt)
         sp = self._mode_setpoint(dt)
         self._update_landed(sp)
-        self._last_sp = sp
         if self.landed and not self._wants_to_fly(sp):
             if self.time_s - self._landed_since > self.p["DISARM_DELAY"] > 0:
                 self._disarm("Disarming: landed")
-            return Setpoint(frame.time_s, SetpointKind.IDLE)
+            sp = Setpoint(frame.time_s, SetpointKind.IDLE)
+        sp = self._with_attitude(sp, dt)       # omnidirectional: q_ned_frd (full_pose.py)
+        self._last_sp = sp
         return sp
 
     def _wants_to_fly(self, sp: Setpoint) -> bool:
@@ -589,6 +613,10 @@ class Commander(FailsafeMixin, AutoMixin):
                 return Setpoint(t, SetpointKind.ATTITUDE_ALT, pos_ned_m=(0.0, 0.0, self._hold_z),
                                 vel_ned_m_s=(0.0, 0.0, -climb), roll_rad=roll, pitch_rad=pitch,
                                 yaw_rad=yaw)
+        if m == CopterMode.GUIDED and self._pva is not None:
+            sp = self._pva_setpoint(dt)          # None: the stream was lost (now holding)
+            if sp is not None:
+                return sp
         if m == CopterMode.GUIDED and self._guided_vel is not None:
             vel, acc, stamp = self._guided_vel
             if self.wall() - stamp > self._guid_timeout():
@@ -607,6 +635,8 @@ class Commander(FailsafeMixin, AutoMixin):
             self.shaper.reset(p)
             return Setpoint(t, SetpointKind.POSITION, pos_ned_m=p, yaw_rad=self._yaw_sp)
         self._yaw_sp = wrap_pi(self._yaw_sp + self._guided_yaw_rate * dt)
+        if m == CopterMode.GUIDED:
+            self._pose_climb(dt)                 # omni attitude target's ArduCopter thrust
         pos, vel = self.shaper.step(dt, self._limits())
         return Setpoint(t, SetpointKind.POSITION, pos_ned_m=pos, vel_ned_m_s=vel,
                         accel_ned_m_s2=self.shaper.accel_ff(ACCEL_LEAD_S), yaw_rad=self._yaw_sp,

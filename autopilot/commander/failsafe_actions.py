@@ -127,14 +127,40 @@ class FailsafeMixin:
                 self.say(2, f"{source} failsafe: LAND")
 
     def inject_fault(self, spec: dict) -> CommandResult:
-        """MAV_CMD_INJECT_FAILURE, forwarded to simbridge as a fault spec (docs/faults.md)."""
+        """MAV_CMD_INJECT_FAILURE, forwarded to simbridge as a fault spec (docs/faults.md).
+
+        A `{"motor": {"instance": k, "mode": "off" | "ok"}}` spec (k: 1-based motor, 0 = all)
+        is checked against the airframe's motors and, once sent, recorded in
+        `actuator_failures` (0-based indices of the motors failed by command)."""
+        motor = spec.get("motor") if isinstance(spec, dict) else None
+        failed = None
+        if motor is not None:
+            n = self.af.n_rotors
+            k, mode = motor.get("instance"), motor.get("mode")
+            if not isinstance(k, int) or isinstance(k, bool) or not 0 <= k <= n:
+                return CommandResult(MavResult.DENIED,
+                                     f"Fault: no motor {k} (motors 1..{n}, 0 = all)")
+            if mode not in ("off", "ok"):
+                return CommandResult(MavResult.DENIED, f"Fault: bad motor mode {mode!r}")
+            which = set(range(n)) if k == 0 else {k - 1}
+            failed = self.actuator_failures | which if mode == "off" \
+                else self.actuator_failures - which
         if self.physics_control is None:
             return CommandResult(MavResult.FAILED, "Fault: no physics link")
         try:
             self.physics_control({"fault": spec})
         except OSError as exc:
             return CommandResult(MavResult.FAILED, f"Fault: {exc}")
-        self.say(4, f"Fault injected: {spec}")
+        if failed is None:
+            self.say(4, f"Fault injected: {spec}")
+            return CommandResult.ok()
+        self.actuator_failures = frozenset(failed)
+        k, mode = motor["instance"], motor["mode"]
+        what = "all motors" if k == 0 else f"motor {k}"
+        if mode == "off":
+            self.say(2, f"Fault injected: {what} off")
+        else:
+            self.say(6, f"Fault cleared: {what} restored")
         return CommandResult.ok()
 
     def request_reboot(self) -> None:
@@ -153,7 +179,8 @@ class FailsafeMixin:
 
     def set_attitude_target(self, q_ned_frd, thrust: float | None) -> CommandResult:
         """SET_ATTITUDE_TARGET in GUIDED (ArduCopter default: thrust is a climb rate,
-        0.5 = hold height, 0/1 = full descent/climb at PILOT_SPEED_DN/UP)."""
+        0.5 = hold height, 0/1 = full descent/climb at PILOT_SPEED_DN/UP). Airframes that are
+        not omnidirectional; full_pose.FullPoseMixin dispatches (and handles the others)."""
         if self.mode != CopterMode.GUIDED:
             return CommandResult(MavResult.DENIED, "Attitude target ignored: not in GUIDED")
         if q_ned_frd is None or len(q_ned_frd) != 4 or not _finite(*q_ned_frd):

@@ -16,6 +16,11 @@ that follow a NAV item run when the vehicle moves on to them:
   DO_SET_HOME 179     param1 = 1: here; else the item's location
   DO_SET_ROI 201 / DO_SET_ROI_LOCATION 195: point the nose at the location; ROI_NONE 197 stops
   CONDITION_YAW 115   yaw to param1 deg (param4 = 1 relative, param3 = -1 ccw)
+  DO_MOUNT_CONTROL 205  omnidirectional airframes only (upload refuses it otherwise): the body
+                      attitude from this item on, until changed: param1 pitch, param2 roll
+                      [deg, NaN = 0], param3 yaw [deg from north, NaN = the mission's heading:
+                      waypoints, ROI, CONDITION_YAW]; param7 (mount mode) ignored, as ArduPilot
+                      stores only the angles. A later CONDITION_YAW or ROI replaces the yaw.
   CONDITION_DELAY 112 simplified: holds param1 seconds before the next item
 Positions: GLOBAL frames are AMSL, GLOBAL_RELATIVE_ALT (and TERRAIN, treated as relative) are
 above home. A lat/lon of 0/0 means "here" (as ArduPilot). NaN parameters take their default.
@@ -33,6 +38,7 @@ NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TURNS, NAV_LOITER_TIME = 16, 17, 18, 
 NAV_RTL, NAV_LAND, NAV_TAKEOFF, NAV_DELAY = 20, 21, 22, 93
 DO_JUMP, DO_CHANGE_SPEED, DO_SET_HOME = 177, 178, 179
 DO_SET_ROI, DO_SET_ROI_LOCATION, DO_SET_ROI_NONE = 201, 195, 197
+DO_MOUNT_CONTROL = 205
 CONDITION_YAW, CONDITION_DELAY = 115, 112
 NAV_COMMANDS = {NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TURNS, NAV_LOITER_TIME, NAV_RTL,
                 NAV_LAND, NAV_TAKEOFF, NAV_DELAY, CONDITION_DELAY}
@@ -88,6 +94,9 @@ class MissionRunner:
         self.yaw_cmd: float | None = None
         self.speed: float | None = None
         self.home_request = None         # set by DO_SET_HOME: GeoOrigin or "here"
+        # DO_MOUNT_CONTROL body attitude (roll, pitch, yaw or None) [rad]; None = level
+        self.attitude: tuple[float, float, float | None] | None = None
+        self.attitude_yaw_cmd: float | None = None    # its yaw, for the commander to apply
         self._resume = False
 
     # ------------------------------------------------------------------ plan changes
@@ -96,6 +105,7 @@ class MissionRunner:
         self.items = tuple(items)
         self.jumps.clear()
         self.leg = None
+        self.attitude = None
         self.seq = 1 if len(self.items) > 1 else 0
         self.state = NOT_STARTED if len(self.items) > 1 else NO_MISSION
 
@@ -115,6 +125,7 @@ class MissionRunner:
         if not self.has_mission():
             return False
         self.jumps.clear()
+        self.attitude = None
         if first > 0:
             if not self.set_current(first):
                 return False
@@ -213,12 +224,27 @@ class MissionRunner:
                 self.home_request = GeoOrigin(it.x / 1e7, it.y / 1e7, alt)
         elif c in (DO_SET_ROI, DO_SET_ROI_LOCATION):
             self.roi = item_position_ned(it, origin, home_ned, pos_ned)
+            self._attitude_yaw_free()
         elif c == DO_SET_ROI_NONE:
             self.roi = None
+        elif c == DO_MOUNT_CONTROL:
+            pitch, roll = math.radians(it.param(1, 0.0)), math.radians(it.param(2, 0.0))
+            yaw = math.radians(it.param3) if math.isfinite(it.param3) else None
+            self.attitude = (roll, pitch, yaw)
+            self.attitude_yaw_cmd = yaw
+            if yaw is not None:
+                self.roi = None
         elif c == CONDITION_YAW:
             self.roi = None
+            self._attitude_yaw_free()
             self.yaw_cmd = (math.radians(it.param(1, 0.0)), bool(it.param(4, 0.0)),
                             -1 if it.param(3, 1.0) < 0 else 1)
+
+    def _attitude_yaw_free(self) -> None:
+        """A heading command replaces the yaw of the mission attitude (roll/pitch stay)."""
+        if self.attitude is not None and self.attitude[2] is not None:
+            self.attitude = (self.attitude[0], self.attitude[1], None)
+        self.attitude_yaw_cmd = None
 
     def drain_reached(self) -> list[int]:
         out, self.reached = self.reached, []

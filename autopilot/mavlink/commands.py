@@ -355,7 +355,9 @@ class CommandDispatcher:
         """MAV_CMD_INJECT_FAILURE: p1 FAILURE_UNIT, p2 FAILURE_TYPE, p3 instance (0 all, 1 first).
 
         Only when SIM_FAULT_ENABLE = 1 (mavlink#1331: "only if specifically enabled"); the fault
-        spec (simbridge.faults, docs/faults.md) goes to `vehicle.inject_fault(spec)`."""
+        spec (simbridge.faults, docs/faults.md) goes to `vehicle.inject_fault(spec)`. Motors
+        (FAILURE_UNIT_SYSTEM_MOTOR): OFF / OK, p3 = motor 1..n or 0 = all, anything else
+        DENIED; spec {"motor": {"instance": p3, "mode": "off" | "ok"}}."""
         store = getattr(self.ctx.params, "params", self.ctx.params)   # ParamService -> store
         enabled = store.get("SIM_FAULT_ENABLE") if "SIM_FAULT_ENABLE" in store else 0
         if not enabled:
@@ -363,6 +365,8 @@ class CommandDispatcher:
         unit, ftype, inst = c.p[0], c.p[1], c.p[2]
         if not (_finite(unit) and _finite(ftype)) or unit != int(unit) or ftype != int(ftype):
             return Outcome(MavResult.DENIED, "Failure injection: bad unit or type")
+        if int(unit) == _FU_MOTOR:
+            return self._inject_motor_failure(int(ftype), inst)
         if _finite(inst) and int(inst) not in (0, 1):
             return Outcome(MavResult.UNSUPPORTED,
                            f"Failure injection: no instance {int(inst)} (one of each sensor)")
@@ -376,9 +380,27 @@ class CommandDispatcher:
         return _from_result(inject({k: {f: list(x) if isinstance(x, list) else x
                                         for f, x in v.items()} for k, v in spec.items()}))
 
+    def _inject_motor_failure(self, ftype: int, inst) -> Outcome:
+        """FAILURE_UNIT_SYSTEM_MOTOR: FAILURE_TYPE_OFF stops motor `inst` (1-based, 0 = all),
+        FAILURE_TYPE_OK restores it; the vehicle records it and forwards the spec."""
+        if ftype not in (_FT_OK, _FT_OFF):
+            return Outcome(MavResult.UNSUPPORTED,
+                           f"Failure injection: motor failure type {ftype} not supported")
+        n = getattr(self.ctx, "n_motors", None)
+        if not _finite(inst) or inst != int(inst) or inst < 0 or (n is not None and inst > n):
+            return Outcome(MavResult.DENIED, f"Failure injection: no motor {inst:g}"
+                           + (f" (1..{n}, 0 = all)" if n else ""))
+        inject = getattr(self.vehicle, "inject_fault", None)
+        if inject is None:
+            return Outcome(MavResult.UNSUPPORTED, "Failure injection not available")
+        mode = "off" if ftype == _FT_OFF else "ok"
+        return _from_result(inject({"motor": {"instance": int(inst), "mode": mode}}),
+                            SEV_CRITICAL)
+
 
 # (FAILURE_UNIT, FAILURE_TYPE) -> simbridge fault spec; everything else is UNSUPPORTED
 _FU_GYRO, _FU_ACCEL, _FU_MAG, _FU_BARO, _FU_GPS = 0, 1, 2, 3, 4
+_FU_MOTOR = 101                    # FAILURE_UNIT_SYSTEM_MOTOR: see _inject_motor_failure
 _FT_OK, _FT_OFF, _FT_GARBAGE, _FT_WRONG = 0, 1, 3, 4
 _GPS_DEGRADED = {"gps": {"mode": "degraded", "noise_scale": 5.0, "fix_type": 2, "satellites": 5}}
 INJECT_FAILURE_SPECS = {

@@ -7,6 +7,7 @@ human-readable reason; NaN lat/lon/alt pass through as NaN ("keep current") only
 from __future__ import annotations
 
 import math
+import struct
 
 from autopilot.mavlink.dialect import mavlink as M
 from autopilot.mavlink.telemetry import yaw_of
@@ -155,3 +156,62 @@ def global_target(status, msg):
         pos = global_to_ned(status, msg.lat_int * 1e-7, msg.lon_int * 1e-7, float(msg.alt), frame,
                             allow_nan=False)
     return pos, vel, acc, yaw, yaw_rate
+
+
+# -- sample times and SET_ATTITUDE_TARGET ------------------------------------------------------
+TIME_BOOT_PLAUSIBLE_S = 1.0      # a time_boot_ms within this of ours is taken as the sample time
+
+
+def sample_time_s(status, time_boot_ms) -> float:
+    """Sim time a streamed target is valid at: the message's time_boot_ms when it is within
+    TIME_BOOT_PLAUSIBLE_S of ours (a client stamping with our clock, e.g. from our telemetry or
+    TIMESYNC), else the receive time (status.time_s). Our time_boot_ms is sim time."""
+    now = float(status.time_s)
+    try:
+        t = float(time_boot_ms) / 1000.0
+    except (TypeError, ValueError):
+        return now
+    return t if math.isfinite(t) and abs(t - now) <= TIME_BOOT_PLAUSIBLE_S else now
+
+
+ATT_RATES_IGNORE = 0b111          # ATTITUDE_TARGET_TYPEMASK_BODY_{ROLL,PITCH,YAW}_RATE_IGNORE
+ATT_THRUST_BODY_SET = 32          # ATTITUDE_TARGET_TYPEMASK_THRUST_BODY_SET (not in pymavlink's
+ATT_THROTTLE_IGNORE = 64          # bundled common.xml)
+ATT_ATTITUDE_IGNORE = 128
+MAX_BODY_RATE_RAD_S = 30.0
+_MAVLINK2_STX = 0xFD
+_MAVLINK2_HEADER_LEN = 10
+_THRUST_BODY = struct.Struct("<3f")
+
+
+def attitude_body_rates(msg):
+    """SET_ATTITUDE_TARGET body rates (FRD, rad/s) or None when all three are ignored; an
+    ignored axis reads 0. FrameError when a used rate is not finite or absurd."""
+    mask = int(msg.type_mask)
+    if mask & ATT_RATES_IGNORE == ATT_RATES_IGNORE:
+        return None
+    w = tuple(0.0 if mask & (1 << i) else float(v) for i, v in
+              enumerate((msg.body_roll_rate, msg.body_pitch_rate, msg.body_yaw_rate)))
+    return _check(w, MAX_BODY_RATE_RAD_S, "body rates")
+
+
+def attitude_thrust_body(msg):
+    """The upstream `thrust_body` extension of SET_ATTITUDE_TARGET (float[3], normalised FRD
+    thrust, PX4 offboard attitude + 3-D thrust) or None when type_mask lacks THRUST_BODY_SET.
+
+    pymavlink's bundled dialects stop at `thrust`, and decode() drops any longer payload, so the
+    extension is read from the received packet itself: pymavlink has already checked its CRC
+    (extensions do not change CRC_EXTRA) and parsed its header; the three floats follow the
+    base fields (MAVLink 2 puts extensions after them in declaration order) and MAVLink 2 may
+    have truncated their trailing zero bytes. A MAVLink 1 packet cannot carry them: FrameError
+    (zeros would command no thrust at all)."""
+    if not int(msg.type_mask) & ATT_THRUST_BODY_SET:
+        return None
+    buf = msg.get_msgbuf()
+    if not buf or buf[0] != _MAVLINK2_STX or len(buf) < _MAVLINK2_HEADER_LEN:
+        raise FrameError("thrust_body needs MAVLink 2")
+    base = M.MAVLink_set_attitude_target_message.unpacker.size       # 39: the base fields
+    plen = buf[1]
+    payload = bytes(buf[_MAVLINK2_HEADER_LEN:_MAVLINK2_HEADER_LEN + plen])
+    tail = payload[base:base + _THRUST_BODY.size].ljust(_THRUST_BODY.size, b"\0")
+    return _check(_THRUST_BODY.unpack(tail), 1.0, "thrust_body")

@@ -16,7 +16,8 @@ from autopilot.mavlink import signing
 from autopilot.mavlink.commands import (SEV_WARNING, CommandDispatcher, Outcome, cmd_from_int,
                                         cmd_from_long)
 from autopilot.mavlink.dialect import mavlink as M
-from autopilot.mavlink.frames import FrameError, global_target, local_target
+from autopilot.mavlink.frames import (FrameError, attitude_body_rates, attitude_thrust_body,
+                                      global_target, local_target, sample_time_s)
 from autopilot.mavlink.links import open_links
 from autopilot.mavlink.mission import MissionService
 from autopilot.mavlink.params import ParamService
@@ -37,6 +38,9 @@ class GcsService:
             raise ValueError(f"sysid {sysid} must be 1..254")
         self.sysid = int(sysid)
         self.vehicle = vehicle
+        # fully actuated airframe: full-pose SET_ATTITUDE_TARGET and mission attitudes
+        self.omnidirectional = bool(getattr(airframe, "omnidirectional", False))
+        self.n_motors = int(getattr(airframe, "n_rotors", 0) or 0) or None   # INJECT_FAILURE
         self.wall = wall_clock
         self.ident = Identity(self.sysid, int(airframe.mav_type_id),
                               name=str(getattr(airframe, "name", "pysitl")), wall_time=unix_clock)
@@ -263,11 +267,14 @@ class GcsService:
             return
         if pos is None and vel is None and acc is None and yaw is None and yaw_rate is None:
             return
-        self.vehicle.set_guided_target(pos, vel, acc, yaw, yaw_rate)
+        self.vehicle.set_guided_target(pos, vel, acc, yaw, yaw_rate,
+                                       sample_time_s=sample_time_s(status, m.time_boot_ms))
 
     def _on_attitude_target(self, ln, m, status, now) -> None:
         """SET_ATTITUDE_TARGET: attitude + ArduCopter thrust (climb-rate meaning) in GUIDED.
-        type_mask 128 (attitude ignored, body rates only) is not supported: ignored."""
+        type_mask 128 (attitude ignored, body rates only) is not supported: ignored.
+        Omnidirectional airframes also take the body rates (feed-forward) and the upstream
+        thrust_body extension (type_mask 32, frames.attitude_thrust_body)."""
         if not self._for_us(m):
             return
         mask = int(m.type_mask)
@@ -275,7 +282,17 @@ class GcsService:
             self.rejected_targets += 1
             return
         thrust = None if mask & 64 else float(m.thrust)
-        r = self.vehicle.set_attitude_target(tuple(float(v) for v in m.q), thrust)
+        q = tuple(float(v) for v in m.q)
+        if self.omnidirectional:
+            try:
+                rates, thrust_body = attitude_body_rates(m), attitude_thrust_body(m)
+            except FrameError:
+                self.rejected_targets += 1
+                return
+            r = self.vehicle.set_attitude_target(q, thrust, body_rates_frd_rad_s=rates,
+                                                 thrust_body=thrust_body)
+        else:
+            r = self.vehicle.set_attitude_target(q, thrust)
         if r.result != 0:
             self.rejected_targets += 1
 

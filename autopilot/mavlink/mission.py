@@ -75,6 +75,10 @@ FENCE_CIRCLES = frozenset((M.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
 FENCE_COMMANDS = FENCE_VERTICES | FENCE_CIRCLES | {M.MAV_CMD_NAV_FENCE_RETURN_POINT}
 RALLY_COMMANDS = frozenset((M.MAV_CMD_NAV_RALLY_POINT,))
 COMMANDS = {MISSION: MISSION_COMMANDS, FENCE: FENCE_COMMANDS, RALLY: RALLY_COMMANDS}
+# Mission commands only omnidirectional airframes accept: DO_MOUNT_CONTROL = the body attitude
+# (commander/mission_exec.py); for other airframes (no mount either) they are UNSUPPORTED.
+OMNI_MISSION_COMMANDS = frozenset((M.MAV_CMD_DO_MOUNT_CONTROL,))
+ATTITUDE_LIMIT_DEG = 360.0
 # Mission commands whose x/y/z are a location (validated as lat/lon/alt in global frames).
 POSITIONAL = frozenset((
     M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_LOITER_UNLIM, M.MAV_CMD_NAV_LOITER_TURNS,
@@ -153,18 +157,25 @@ def _finite(v) -> bool:
 
 
 # -- validation / conversion -------------------------------------------------------------------
-def item_from_msg(m, mtype: int, count: int, legacy: bool) -> tuple[int, MissionItem | None]:
+def item_from_msg(m, mtype: int, count: int, legacy: bool,
+                  omni: bool = False) -> tuple[int, MissionItem | None]:
     """MISSION_ITEM(_INT) -> (MAV_MISSION_RESULT, MissionItem or None). NaN params 1-4 are
-    allowed ("default"); everything else must make sense for the plan type."""
+    allowed ("default"); everything else must make sense for the plan type. `omni`: the
+    airframe is omnidirectional (OMNI_MISSION_COMMANDS allowed)."""
     frame, cmd = int(m.frame), int(m.command)
     if frame not in SUPPORTED_FRAMES or (mtype != MISSION and frame not in POSITION_FRAMES):
         return UNSUPPORTED_FRAME, None
-    if cmd not in COMMANDS[mtype]:
+    if cmd not in COMMANDS[mtype] and not (
+            omni and mtype == MISSION and cmd in OMNI_MISSION_COMMANDS):
         return UNSUPPORTED, None
     p = [float(m.param1), float(m.param2), float(m.param3), float(m.param4)]
     for i, v in enumerate(p):
         if math.isinf(v):
             return INVALID_PARAMS[i], None
+    if cmd == M.MAV_CMD_DO_MOUNT_CONTROL:                # pitch, roll, yaw [deg]; NaN = default
+        for i in range(3):
+            if math.isfinite(p[i]) and abs(p[i]) > ATTITUDE_LIMIT_DEG:
+                return INVALID_PARAMS[i], None
     p1 = p[0]
     if cmd == M.MAV_CMD_DO_JUMP and not (_finite(p1) and p1 == int(p1) and 0 <= p1 < count):
         return INVALID_PARAMS[0], None
@@ -471,7 +482,8 @@ class MissionService:
             self._ack(ln, src, INVALID_SEQUENCE, mtype)          # ArduPilot-style, not fatal
             self._request(up, now)
             return
-        result, item = item_from_msg(m, mtype, up.count, legacy)
+        result, item = item_from_msg(m, mtype, up.count, legacy,
+                                     omni=bool(getattr(self.ctx, "omnidirectional", False)))
         if result != ACCEPTED:
             del self._uploads[mtype]
             self.uploads_failed += 1

@@ -25,6 +25,8 @@ class FakeVehicle:
         self.arm_result = CommandResult.ok()
         self.prearm_failures: tuple[str, ...] = ()
         self.sim_speed = 1.0
+        self.sample_times: list = []         # set_guided_target(sample_time_s=...)
+        self.attitude_result = CommandResult.ok()
 
     # -- helpers ---------------------------------------------------------------------------------
     def called(self, name: str) -> list[tuple]:
@@ -87,10 +89,16 @@ class FakeVehicle:
         return CommandResult.ok()
 
     def set_guided_target(self, pos_ned_m, vel_ned_m_s, accel_ned_m_s2, yaw_rad,
-                          yaw_rate_rad_s) -> CommandResult:
+                          yaw_rate_rad_s, sample_time_s=None) -> CommandResult:
         self.calls.append(("set_guided_target", pos_ned_m, vel_ned_m_s, accel_ned_m_s2, yaw_rad,
                            yaw_rate_rad_s))
+        self.sample_times.append(sample_time_s)
         return CommandResult.ok()
+
+    def set_attitude_target(self, q_ned_frd, thrust, **extra) -> CommandResult:
+        """Records (q, thrust) and, for omnidirectional airframes, the extra keywords."""
+        self.calls.append(("set_attitude_target", q_ned_frd, thrust, extra))
+        return self.attitude_result
 
     def manual_control(self, x, y, z, r) -> None:
         self.calls.append(("manual_control", x, y, z, r))

@@ -21,11 +21,13 @@ SYSID = 1
 class Harness:
     """Runs gcs.service(vehicle.status()) at ~1 kHz in a thread until stopped."""
 
-    def __init__(self, urls, tmp_path, period_s=0.001, params=None):
-        self.vehicle = FakeVehicle()
+    def __init__(self, urls, tmp_path, period_s=0.001, params=None, airframe="os4",
+                 vehicle=None):
+        self.vehicle = vehicle if vehicle is not None else FakeVehicle()
         self.params = params if params is not None else ParamStore(
             load_schema(), storage_path=tmp_path / "params.parm")
-        self.gcs = GcsService(urls, SYSID, load_airframe("os4"), self.params, self.vehicle)
+        self.airframe = load_airframe(airframe)
+        self.gcs = GcsService(urls, SYSID, self.airframe, self.params, self.vehicle)
         self.period = period_s
         self._stop = threading.Event()
         self.exc: BaseException | None = None

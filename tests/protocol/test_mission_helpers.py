@@ -69,12 +69,13 @@ class MissionVehicle(FakeVehicle):
 class MissionHarness(Harness):
     """Harness with a MissionVehicle and an explicit MissionStore."""
 
-    def __init__(self, urls, tmp_path, period_s=0.001):          # noqa: super().__init__ skipped
+    def __init__(self, urls, tmp_path, period_s=0.001, airframe="os4"):  # noqa: no super()
         self.vehicle = MissionVehicle()
         self.params = ParamStore(load_schema(), storage_path=tmp_path / "params.parm")
         self.store = MissionStore(tmp_path / "missions")
         from autopilot.mavlink.gcs import GcsService
-        self.gcs = GcsService(urls, SYSID, load_airframe("os4"), self.params, self.vehicle,
+        self.airframe = load_airframe(airframe)
+        self.gcs = GcsService(urls, SYSID, self.airframe, self.params, self.vehicle,
                               missions=self.store)
         self.period = period_s
         self._stop = threading.Event()
