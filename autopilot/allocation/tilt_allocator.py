@@ -23,7 +23,9 @@ Steps per frame:
      are needed for a full turn (seed Sec. V-A split its 360 deg turn into six for this reason).
      Near alpha = +-90 deg (gimbal lock: the beta axis is along the thrust, beta undefined) beta
      is held and alpha is the best angle on the held beta's circle.
-  4. Thrust: optionally the force projected on the measured (lagging) thrust axis,
+  4. Servo lead (TILT_SERVO_LEAD): the servos are sent target + T * d(target)/dt (T their time
+     constant, the rate low-passed over 20 ms), which removes the ramp lag of a first-order servo.
+  5. Thrust: optionally the force projected on the measured (lagging) thrust axis,
      f_i = max(0, u_i . g(alpha_meas, beta_meas)), so a servo still on its way does not push
      in the wrong direction; rotor speed W_i = sqrt(f_i / k1) (eq. 3).
 
@@ -45,6 +47,7 @@ from sitl.jsonlink import throttle_to_pwm
 from sitl.tilt_modules import angle_to_pwm, tilt_modules_of
 
 TWO_PI = 2.0 * math.pi
+RATE_FILTER_S = 0.02      # low-pass on the allocated angle rates used for the servo lead
 
 
 def _nearest(angle: float, ref: float) -> float:
@@ -80,8 +83,17 @@ class TiltAllocator(Allocator):
         self.detected_failed: set[int] = set()
         self._under_since = [None] * self.n
         self._recover_since = [None] * self.n
-        self.alpha_cmd = [0.0] * self.n
+        self.alpha_cmd = [0.0] * self.n      # what the servos are sent (target + lead)
         self.beta_cmd = [0.0] * self.n
+        self.alpha_tgt = [0.0] * self.n      # allocated angles (eq. 16)
+        self.beta_tgt = [0.0] * self.n
+        self._rate_a = [0.0] * self.n        # filtered target rates for the servo lead
+        self._rate_b = [0.0] * self.n
+        self._last_t: float | None = None
+        self.lead_s = (tm.alpha_servo.time_constant_s, tm.beta_servo.time_constant_s)
+        if tm.ideal_actuators:
+            self.lead_s = (0.0, 0.0)
+        self.use_lead = True
         self.alpha_meas: list[float] | None = None
         self.beta_meas: list[float] | None = None
         self.rotor_meas: tuple[float, ...] = ()
@@ -102,6 +114,7 @@ class TiltAllocator(Allocator):
             self.drag_in_matrix = drag
             self._build_matrix()
         self.project = bool(params["TILT_ALLOC_PROJ"])
+        self.use_lead = bool(params["TILT_SERVO_LEAD"])
         self.lock_sin = math.sin(math.radians(params["TILT_LOCK_DEG"]))
         self.detect = bool(params["TILT_FAIL_DETECT"])
         self.fail_time_s = float(params["TILT_FAIL_TIME"])
@@ -252,18 +265,30 @@ class TiltAllocator(Allocator):
         w_cmd = [0.0] * self.n
         f_out = [0.0] * self.n
         am, bm = self.alpha_meas, self.beta_meas
+        t = wrench.time_s
+        dt = 0.0 if self._last_t is None else t - self._last_t
+        self._last_t = t
+        k_rate = dt / (dt + RATE_FILTER_S) if 0.0 < dt < 0.1 else 0.0
+        lead_a, lead_b = self.lead_s if self.use_lead else (0.0, 0.0)
         for i in range(self.n):
             ui = u[3 * i:3 * i + 3]
             f = math.sqrt(float(ui @ ui))
-            ref_a = am[i] if am is not None else self.alpha_cmd[i]
-            ref_b = bm[i] if bm is not None else self.beta_cmd[i]
+            ref_a = am[i] if am is not None else self.alpha_tgt[i]
+            ref_b = bm[i] if bm is not None else self.beta_tgt[i]
             if i in failed or f < 1e-6:
-                a, b = self.alpha_cmd[i], self.beta_cmd[i]
+                a, b = self.alpha_tgt[i], self.beta_tgt[i]
                 if i in failed:
                     f = 0.0
             else:
                 a, b = self._pick(i, f, ui, ref_a, ref_b)
-            self.alpha_cmd[i], self.beta_cmd[i] = a, b
+            if k_rate > 0.0:
+                self._rate_a[i] += k_rate * ((a - self.alpha_tgt[i]) / dt - self._rate_a[i])
+                self._rate_b[i] += k_rate * ((b - self.beta_tgt[i]) / dt - self._rate_b[i])
+            self.alpha_tgt[i], self.beta_tgt[i] = a, b
+            # servo lag compensation: a first-order servo of time constant T follows
+            # target + T * target' with no steady lag on a ramp
+            self.alpha_cmd[i] = a + lead_a * self._rate_a[i]
+            self.beta_cmd[i] = b + lead_b * self._rate_b[i]
             if self.project and am is not None and f > 0.0:
                 ca = math.cos(am[i])
                 g = (ca * math.sin(bm[i]), math.sin(am[i]), ca * math.cos(bm[i]))
@@ -303,6 +328,10 @@ class TiltAllocator(Allocator):
             self.alpha_cmd = [0.0] * self.n
             self.beta_cmd = [0.0] * self.n
             w = [0.0] * self.n
+        self.alpha_tgt, self.beta_tgt = list(self.alpha_cmd), list(self.beta_cmd)
+        self._rate_a = [0.0] * self.n
+        self._rate_b = [0.0] * self.n
+        self._last_t = None
         self.last_w_cmd = w
         return ActuatorCommand(time_s=time_s, rotor_speed_rad_s=tuple(w), pwm_us=self._pwm(w))
 

@@ -16,3 +16,4 @@ TILT_ALLOC_PROJ: {type: int8, default: 1, min: 0, max: 1, unit: "", description:
 TILT_LOCK_DEG: {type: float, default: 3.0, min: 0.0, max: 30.0, unit: "deg", description: "Near alpha = +-90 deg (gimbal lock) by less than this, beta is held"}
 TILT_FAIL_DETECT: {type: int8, default: 1, min: 0, max: 1, unit: "", description: "1: a motor whose measured speed stays far below its command is taken as failed"}
 TILT_FAIL_TIME: {type: float, default: 0.1, min: 0.02, max: 2.0, unit: "s", description: "How long a motor must under-perform before it is taken as failed"}
+TILT_SERVO_LEAD: {type: int8, default: 1, min: 0, max: 1, unit: "", description: "1: servos are sent target + time constant x target rate (removes the ramp lag)"}

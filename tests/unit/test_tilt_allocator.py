@@ -65,7 +65,7 @@ def test_allocation_then_forward_map_reproduces_wrench(af, alloc):
         cmd = alloc.allocate(Wrench(0.0, tuple(w[:3]), tuple(w[3:])), _est(), True)
         assert not cmd.saturated
         f = alloc.last_f
-        back = alloc.forward(f, alloc.alpha_cmd, alloc.beta_cmd)
+        back = alloc.forward(f, alloc.alpha_tgt, alloc.beta_tgt)
         assert np.max(np.abs(back - w)) < 1e-9
 
 
@@ -88,10 +88,10 @@ def test_full_turn_about_y_is_continuous(af, alloc):
         rot = Rotation.from_euler("y", 0.5 * k, degrees=True)
         w = np.concatenate([_weight_body(af, rot), np.zeros(3)])
         alloc.allocate(Wrench(0.0, tuple(w[:3]), tuple(w[3:])), _est(), True)
-        now = np.array(alloc.alpha_cmd + alloc.beta_cmd)
+        now = np.array(alloc.alpha_tgt + alloc.beta_tgt)
         if prev is not None:
             assert np.max(np.abs(now - prev)) < math.radians(2.0)
-        back = alloc.forward(alloc.last_f, alloc.alpha_cmd, alloc.beta_cmd)
+        back = alloc.forward(alloc.last_f, alloc.alpha_tgt, alloc.beta_tgt)
         assert np.max(np.abs(back - w)) < 1e-6
         prev = now
     # one full turn: modules 1/3 turned beta by 360 deg, 2/4 alpha by 360 deg
@@ -105,7 +105,7 @@ def test_saturation_keeps_torque_and_limits(af, alloc):
     assert cmd.saturated
     assert cmd.wrench_achieved[3] == 1.0 and cmd.wrench_achieved[2] < 1.0
     assert max(alloc.last_f) <= alloc.f_max * (1 + 1e-9)
-    back = alloc.forward(alloc.last_f, alloc.alpha_cmd, alloc.beta_cmd)
+    back = alloc.forward(alloc.last_f, alloc.alpha_tgt, alloc.beta_tgt)
     assert np.allclose(back[3:], w[3:], atol=1e-6)
     assert np.allclose(back[:3], cmd.wrench_achieved[2] * w[:3], atol=1e-6)
 
@@ -118,7 +118,7 @@ def test_one_module_failed_still_hovers(af, alloc, failed):
     cmd = alloc.allocate(Wrench(0.0, tuple(w[:3]), tuple(w[3:])), _est(), True)
     assert not cmd.saturated
     assert alloc.last_f[failed] == 0.0
-    back = alloc.forward(alloc.last_f, alloc.alpha_cmd, alloc.beta_cmd)
+    back = alloc.forward(alloc.last_f, alloc.alpha_tgt, alloc.beta_tgt)
     assert np.max(np.abs(back - w)) < 1e-9
     assert max(alloc.last_f) < alloc.f_max
 
