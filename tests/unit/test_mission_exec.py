@@ -138,3 +138,41 @@ def test_set_current_and_bad_requests(loop):
     loop.ap.missions.clear(0)
     assert c.set_mode(CopterMode.AUTO).result == MavResult.DENIED
     assert c.mission.state == mx.NO_MISSION
+
+
+def test_biotetra_flies_the_example_attitude_mission():
+    """gcs_scripts/examples/biotetra_attitude.plan in closed loop (full-pose controller, tilt
+    allocator, simbridge physics): DO_MOUNT_CONTROL sets the body attitude per waypoint."""
+    import sys
+    from pathlib import Path
+    from autopilot.control.attitude_math import quat_to_euler
+    repo = Path(__file__).resolve().parents[2]
+    sys.path.insert(0, str(repo / "gcs_scripts"))
+    from plan_files import read_any
+    plan = read_any(repo / "gcs_scripts" / "examples" / "biotetra_attitude.plan")[0]
+    L = OfflineLoop(load_airframe("biotetra"))
+    L.run_for(0.5)
+    L.ap.missions.replace(0, [MissionItem(i.seq, i.frame, i.command, i.current,
+                                          i.autocontinue, *i.params, i.x, i.y, i.z)
+                              for i in plan])
+    c = L.commander
+    c.set_mode(CopterMode.GUIDED)
+    c.arm()
+    assert c.mission_start(0, 0).result == MavResult.ACCEPTED
+    reached, last_in = [], {}
+
+    def each(f, L):
+        reached.extend(c.drain_mission_reached())
+        last_in[c.mission.seq] = (f.pos_ned_m, quat_to_euler(f.q_ned_frd))
+    L.run_for(60.0, each)
+    assert reached == list(range(1, 8)) and c.mission.state == mx.COMPLETE and not c.armed
+    deg = [math.degrees(a) for a in last_in[3][1]]             # end of the 5 s hold, 10 m N
+    assert deg[:2] == pytest.approx([0.0, 30.0], abs=1.0)
+    assert abs(deg[2]) < 5.0                     # faces the waypoint (from where the leg began)
+    assert math.dist(last_in[3][0][:2], (10.0, 0.0)) < 0.3
+    deg = [math.degrees(a) for a in last_in[5][1]]             # 10 m N, 10 m E
+    assert deg == pytest.approx([-45.0, 0.0, 90.0], abs=1.0)
+    assert math.dist(last_in[5][0][:2], (10.0, 10.0)) < 0.3
+    r, p, _ = quat_to_euler(L.frame.q_ned_frd)                  # landed level at home
+    assert abs(math.degrees(r)) < 2.0 and abs(math.degrees(p)) < 2.0
+    assert math.hypot(*L.frame.pos_ned_m[:2]) < 0.5
