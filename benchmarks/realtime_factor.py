@@ -8,7 +8,10 @@ pymavlink, then measures simulated seconds per wall second over a 60 s hover. Pr
   - the autopilot's microseconds per frame per stage (physics = waiting for simbridge's answer,
     which includes simbridge's own step, its JSON encoding and both UDP hops).
 
-    python benchmarks/realtime_factor.py [--hover 60] [--airframe os4]
+    python benchmarks/realtime_factor.py [--hover 60] [--airframe os4] [--estimator ekf|truth|both]
+
+`--estimator both` flies truth then the EKF back to back (the machine is shared: compare within
+one run) and prints both factors and the EKF's cost per step (the 'estimator' stage).
 """
 from __future__ import annotations
 
@@ -32,14 +35,7 @@ def free_udp_port() -> int:
         return s.getsockname()[1]
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--hover", type=float, default=60.0, help="simulated hover seconds")
-    ap.add_argument("--airframe", default="os4")
-    ap.add_argument("--instance", type=int, default=37)
-    ap.add_argument("--estimator", choices=("truth", "ekf", "complementary"), default="truth",
-                    help="AHRS_EKF_TYPE for the run (set over MAVLink before arming)")
-    args = ap.parse_args()
+def run(args, estimator: str) -> dict:
     gcs_port = free_udp_port()
     phys_port = 9002 + 10 * args.instance
     tmp = Path(tempfile.mkdtemp(prefix="rtf-"))
@@ -64,7 +60,7 @@ def main() -> int:
                     return msg
             raise RuntimeError("timeout")
 
-        est = {"truth": 10, "ekf": 3, "complementary": 0}[args.estimator]
+        est = {"truth": 10, "ekf": 3, "complementary": 0}[estimator]
         for _ in range(5):
             m.mav.param_set_send(m.target_system, 1, b"AHRS_EKF_TYPE", est, 2)
             pv = m.recv_match(type="PARAM_VALUE", blocking=True, timeout=1,
@@ -94,16 +90,21 @@ def main() -> int:
             autop.kill()
         sim.terminate()
         sim.wait(5)
+        m.close()
     rtf = (t_sim1 - t_sim0) / (t_wall1 - t_wall0)
-    print(f"hover {t_sim1 - t_sim0:.1f} s simulated in {t_wall1 - t_wall0:.2f} s wall "
+    print(f"[{estimator}] hover {t_sim1 - t_sim0:.1f} s simulated in {t_wall1 - t_wall0:.2f} s wall "
           f"(altitude at end {alt:.2f} m)")
-    print(f"real-time factor: {rtf:.1f}x  (target >= 20x), estimator {args.estimator}")
+    print(f"[{estimator}] real-time factor: {rtf:.1f}x  (target >= 20x)")
+    out = {"rtf": rtf, "estimator_us": float("nan")}
     if prof.exists():
         p = json.loads(prof.read_text())
         per = p["stage_us_per_frame"]
         wall = p["wall_us_per_frame"]
-        print(f"autopilot loop over the whole run (boot, take-off, hover): {p['frames']} frames at "
-              f"{p['frame_rate_hz']} Hz, {wall:.1f} us wall per frame = "
+        out["estimator_us"] = per.get("estimator", float("nan"))
+        print(f"[{estimator}] estimator update: {out['estimator_us']:.1f} us per step "
+              f"(AHRS_EKF_TYPE {est}, mean over the run)")
+        print(f"[{estimator}] autopilot loop over the whole run (boot, take-off, hover): "
+              f"{p['frames']} frames at {p['frame_rate_hz']} Hz, {wall:.1f} us wall per frame = "
               f"{1e6 / wall / p['frame_rate_hz']:.1f}x real time")
         print("  stage        us/frame  (physics = waiting for simbridge's answer; overlap = MAVLink"
               " links and log writing, done while simbridge steps)")
@@ -114,6 +115,25 @@ def main() -> int:
         if "stopped at" in line:
             own = [p for p in line.replace(";", ",").split(", ") if "us per stepped frame" in p]
             print("  simbridge's own work: " + (own[0] if own else line))
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--hover", type=float, default=60.0, help="simulated hover seconds")
+    ap.add_argument("--airframe", default="os4")
+    ap.add_argument("--instance", type=int, default=37)
+    ap.add_argument("--estimator", choices=("ekf", "truth", "complementary", "both"),
+                    default="ekf", help="AHRS_EKF_TYPE for the run (set over MAVLink before "
+                    "arming); both = truth then ekf (default ekf, the vehicle's default)")
+    args = ap.parse_args()
+    if args.estimator != "both":
+        run(args, args.estimator)
+        return 0
+    a = run(args, "truth")
+    b = run(args, "ekf")
+    print(f"one run: truth {a['rtf']:.1f}x, ekf {b['rtf']:.1f}x (ratio {b['rtf'] / a['rtf']:.2f}); "
+          f"estimator stage truth {a['estimator_us']:.1f} us, ekf {b['estimator_us']:.1f} us per step")
     return 0
 
 

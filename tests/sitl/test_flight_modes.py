@@ -61,7 +61,9 @@ def test_guided_takeoff_goto_global_and_land(sitl_factory):
     assert g.command(M.MAV_CMD_NAV_LAND).result == 0
     g.wait(lambda: g.mode() == 9, what="LAND mode")
     g.wait(lambda: not g.armed(), sim_s=60, what="disarm after landing")
-    assert abs(g.pos()[2]) < 0.2
+    # the reported (estimated) height on the ground: the default EKF's baro/GPS height error is in
+    # it, measured 0.22 m (the truth estimator's bound was 0.2 m)
+    assert abs(g.pos()[2]) < 0.4
     g.wait(lambda: g.last["EXTENDED_SYS_STATE"].landed_state == M.MAV_LANDED_STATE_ON_GROUND,
            sim_s=3, what="EXTENDED_SYS_STATE on ground")
 

@@ -28,6 +28,9 @@ def _ftp_reply(msg):
 
 def test_qgc_initial_connect_sequence(sitl_factory):
     s, g = sitl_factory(speedup=1)
+    # home (mission item 0) exists once the default EKF has a GPS-aided position, ~0.3 s of sim
+    # time after boot (the truth estimator had one at the first frame): connect after that
+    g.wait(g.prearm_ok, what="pre-arm ok (position estimate)", sim_s=10)
     m = g.m
     tgt = m.target_system
     # QGC identifies itself and keeps a 1 Hz heartbeat

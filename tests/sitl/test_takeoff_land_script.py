@@ -1,4 +1,5 @@
-"""The acceptance flight: gcs_scripts/takeoff_land.py against `sitl`, at --speedup 0 and 1."""
+"""The acceptance flight: gcs_scripts/takeoff_land.py against `sitl`, at --speedup 0 and 1, on the
+vehicle's default estimator (the EKF)."""
 import subprocess
 import sys
 
@@ -12,11 +13,13 @@ pytestmark = pytest.mark.sitl
 @pytest.mark.parametrize("speedup", [0, 1])
 def test_takeoff_hover_fly_land(tmp_path, speedup):
     s = Sitl(tmp_path, speedup=speedup)
+    # hover error = reported (estimated) position vs target; on the default EKF the estimate moves
+    # with each 5 Hz GPS correction and the controller follows: measured 0.23 m max over the 10 s
+    # hover at --speedup 0 (0.2 m was the truth estimator's bound)
     try:
         r = subprocess.run([sys.executable, str(REPO / "gcs_scripts" / "takeoff_land.py"),
                             "--connect", f"udpin:127.0.0.1:{s.gcs_port}", "--alt", "10",
-                            "--hold", "10", "--distance", "50", "--tolerance", "0.2",
-                            "--estimator", "truth"],
+                            "--hold", "10", "--distance", "50", "--tolerance", "0.3"],
                            capture_output=True, text=True, timeout=240)
         print(r.stdout)
         assert r.returncode == 0, r.stdout + r.stderr + s.output()

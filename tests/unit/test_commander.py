@@ -94,7 +94,9 @@ def test_rtl_climbs_returns_and_lands(loop):
     loop.run_for(60.0, lambda f, _: max_alt.__setitem__(0, max(max_alt[0], -f.pos_ned_m[2])))
     assert max_alt[0] == pytest.approx(c.p["RTL_ALT"] / 100 + 0.09, abs=0.3)
     f = loop.frame
-    assert math.hypot(f.pos_ned_m[0], f.pos_ned_m[1]) < 0.3
+    # true landing point vs home, flown on the default EKF: the estimate's horizontal error
+    # (GPS 0.3 m 1-sigma per fix) is in it, measured 0.35 m (0.3 m was the truth estimator's bound)
+    assert math.hypot(f.pos_ned_m[0], f.pos_ned_m[1]) < 0.6
     assert not c.armed and c.landed_state == LandedState.ON_GROUND
 
 

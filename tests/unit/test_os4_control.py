@@ -137,7 +137,10 @@ def test_flight_on_the_complementary_estimator():
 
 def test_drag_feed_forward_of_eq7_arrives_without_offset():
     """Seed 002 eq. 7 keeps F0 (body drag); with it the 5 m/s leg ends on the point."""
-    L = OfflineLoop(load_airframe("os4"))
+    # paper reproduction: the 5 cm end-point bound is the control law's, so the truth estimator
+    # (AHRS_EKF_TYPE 10); on the default EKF the end point carries the GPS-aided estimate's error
+    # (measured 8 cm)
+    L = OfflineLoop(load_airframe("os4"), params={"AHRS_EKF_TYPE": 10})
     L.run_for(0.5)
     c = L.commander
     c.set_mode(CopterMode.GUIDED)
