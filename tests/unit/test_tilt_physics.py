@@ -212,6 +212,7 @@ def test_closed_form_force_with_servo_joints(bt):
                        atol=1e-9)
     assert np.allclose(sim.data.qacc[3:6], wrench[3:] / np.asarray(af.inertia_kg_m2),
                        rtol=0.02, atol=1e-9)
+    assert np.allclose(s["servos"], list(alpha) + list(beta), atol=1e-4)   # servos hold
 
 
 @pytest.mark.parametrize("name", ["biotetra_ideal", "biotetra"])
