@@ -407,27 +407,37 @@ class EkfEstimator(Estimator):
         if self._hn < _HIST_LEN:
             self._hn += 1
 
-    def _lookup(self, tf: float):
-        p, v, S = self._p, self._v, self._S
+    def _hist_entry(self, tf: float):
+        """The newest history entry at or before tf (the oldest kept if none), None if tf is
+        not in the past."""
         n = self._hn
         if n == 0 or tf >= self._t_last:
-            return p[0], p[1], p[2], v[0], v[1], v[2]
+            return None
         hist = self._hist
         i = self._hi
         ent = None
         for _ in range(n):
             i = (i - 1) % _HIST_LEN
             e = hist[i]
-            if e[0] <= tf:
-                ent = e
-                break
             ent = e
+            if e[0] <= tf:
+                break
+        return ent
+
+    def _at(self, ent, tf: float):
+        """Nominal p, v at tf from a history entry plus the corrections applied since."""
+        p, v, S = self._p, self._v, self._S
+        if ent is None:
+            return p[0], p[1], p[2], v[0], v[1], v[2]
         h = tf - ent[0]
         if h < 0.0:
             h = 0.0
         vx, vy, vz = ent[4] + S[3], ent[5] + S[4], ent[6] + S[5]
         return (ent[1] + S[0] + vx * h, ent[2] + S[1] + vy * h, ent[3] + S[2] + vz * h,
                 vx, vy, vz)
+
+    def _lookup(self, tf: float):
+        return self._at(self._hist_entry(tf), tf)
 
     def _predict_cov(self) -> None:
         T = self._acc_T
@@ -601,17 +611,19 @@ class EkfEstimator(Estimator):
             self._t_gps = t
             return
         gap = t - self._t_gps > _GPS_GAP_S
+        ent = self._hist_entry(tf)         # the fix's time in the history (once)
+        at = self._at
         # velocity
         tr_v = 0.0
         for i, z in ((0, vn), (1, ve), (2, vd)):
-            hv = self._lookup(tf)
+            hv = at(ent, tf)
             r = self._fuse_unit(V0 + i, z - hv[3 + i], rvel)
             if r < 0.0:
                 self.rejected["gps_vel"] += 1
             tr_v = max(tr_v, abs(r))
         self.test_ratio["vel"] = tr_v
         # horizontal position
-        px, py, pz, _, _, _ = self._lookup(tf)
+        px, py, pz, _, _, _ = at(ent, tf)
         en, ee = n - px, e - py
         P = self.P
         Sh = max(P.item(0), P.item(N + 1)) + rh
@@ -632,11 +644,11 @@ class EkfEstimator(Estimator):
             self._gps_glitch = False
             self._t_gps_reject0 = None
             self._fuse_unit(P0, en, rh, force=True)
-            px, py, pz, _, _, _ = self._lookup(tf)
+            px, py, pz, _, _, _ = at(ent, tf)
             self._fuse_unit(P0 + 1, e - py, rh, force=True)
             self._t_gps = t
         # vertical position (GPS altitude; alone if there is no barometer)
-        px, py, pz, _, _, _ = self._lookup(tf)
+        px, py, pz, _, _, _ = at(ent, tf)
         rv_eff = rv if t - self._t_baro > _BARO_TIMEOUT_S else rv * 4.0
         r = self._fuse_unit(P0 + 2, d - pz, rv_eff)
         self.test_ratio["pos_v"] = abs(r)

@@ -217,7 +217,7 @@ def test_closed_loop_gps_outage_20s(seed):
     assert max(3 * max(sp[0], sp[1]) for f, e, sp, *_ in after) < 1.5
     if seed == 3 and drift > 5.0:
         # the 20 s dead-reckoning error is mostly the roll/pitch gyro-bias error at the start of
-        # the outage (g b t^3 / 6); seed 3 starts with a 1.7-sigma x-bias error and drifts 7.1 m,
+        # the outage (g b t^3 / 6); seed 3 starts with a 1.7-sigma x-bias error and drifts 7.2 m,
         # inside its 3-sigma (1-sigma 2.9 m at the end); seeds 1 and 5 drift < 1 m, the SITL
         # flight (tests/sitl/test_ekf_sitl.py) 1.2 m. See docs/ekf.md.
         pytest.xfail(f"seed 3 drifts {drift:.1f} m (> 5 m, inside 3 sigma)")
