@@ -173,10 +173,10 @@ class Autopilot:
         armed = self.commander.armed
         alloc = self.allocator
         if self._observe:
+            before = alloc.failed
             told = getattr(self.commander, "actuator_failures", None)
             if told is not None and told != alloc.told_failed:
                 alloc.set_told_failures(told)
-            before = alloc.failed
             alloc.observe(frame, armed)
             if alloc.failed != before:
                 self._report_failures(before, alloc.failed)

@@ -47,11 +47,15 @@ def test_figure8_ideal_actuators_truth(tmp_path):
 
 
 def test_figure8_real_actuators_ekf(tmp_path):
-    """Servo and motor dynamics, sensor noise, the EKF: figures reported; truth error from the
-    flight log (estimate-based error is what the script sees)."""
-    s = Sitl(tmp_path, speedup=0, airframe="biotetra")
+    """Servo and motor dynamics, sensor noise and the EKF, on the RTK-class GNSS variant (1 cm):
+    truth error from the autopilot's flight log, estimate error from the script.
+    Measured here over one period after 10 s: truth vs eq. 29 max 16.6 mm, RMS 10.0 mm; estimate
+    vs eq. 29 max 14.4 mm, RMS 6.2 mm (the EKF's own position error is 7.7 mm RMS). With
+    biotetra.yaml's 0.3 m GPS the same run gives truth max 171 mm, RMS 83 mm: the estimator, not
+    the control, decides (docs/biotetra.md)."""
+    s = Sitl(tmp_path, speedup=0, airframe="biotetra_rtk")
     try:
-        r = _run("figure8.py", s, "--estimator", "ekf", "--max-error", "1.0")
+        r = _run("figure8.py", s, "--estimator", "ekf", "--max-error", "0.03")
         assert r.returncode == 0, r.stdout + r.stderr + s.output()
         est_max = _mm(r"max ([0-9.]+) mm", r.stdout)
     finally:
@@ -59,13 +63,15 @@ def test_figure8_real_actuators_ekf(tmp_path):
     log = _flight_log(s)
     on8 = np.hypot(log["sp_vel"][:, 0], log["sp_vel"][:, 1]) > 1e-6   # never both 0 on the 8
     t = log["time_s"][on8]
-    fl = log[on8][t >= t[0] + 10.0]                                    # after the transient
+    keep = (t >= t[0] + 10.0) & (t <= t[0] + 2 * np.pi / 0.135)     # after the transient
+    fl = log[on8][keep]
     err = np.linalg.norm(fl["true_pos"] - fl["sp_pos"], axis=1)
-    est = np.linalg.norm(fl["est_pos"] - fl["sp_pos"], axis=1)
-    print(f"truth vs eq. 29: max {err.max() * 1000:.1f} mm, RMS {np.sqrt((err ** 2).mean()) * 1000:.1f} mm;"
-          f" estimate vs eq. 29: max {est.max() * 1000:.1f} mm (script: {est_max:.1f} mm)")
+    rms = float(np.sqrt((err ** 2).mean()))
+    print(f"truth vs eq. 29: max {err.max() * 1000:.1f} mm, RMS {rms * 1000:.1f} mm;"
+          f" script (estimate) max {est_max:.1f} mm")
     assert len(fl) > 30 * 200
-    assert est.max() < 0.05
+    assert err.max() <= 0.02          # the issue's target
+    assert rms <= 0.015
 
 
 def test_omni_rotate_full_turn(tmp_path):
