@@ -145,7 +145,8 @@ class VehicleApi(Protocol):
 
     def set_attitude_target(self, q_ned_frd, thrust: float | None,
                             body_rates_frd_rad_s: Vec3 | None = None,
-                            thrust_body: Vec3 | None = None) -> CommandResult:
+                            thrust_body: Vec3 | None = None,
+                            sample_time_s: float | None = None) -> CommandResult:
         """SET_ATTITUDE_TARGET in GUIDED: attitude (w, x, y, z) and ArduCopter's thrust (0.5 =
         hold height, climb rate otherwise). Omnidirectional airframes only (the MAVLink layer
         passes them only then): body rates as feed-forward (None = ignored) and PX4's

@@ -61,6 +61,24 @@ def body_rates_from_euler(roll: float, pitch: float, droll: float, dpitch: float
     return (droll - sp * dyaw, cr * dpitch + sr * cp * dyaw, -sr * dpitch + cr * cp * dyaw)
 
 
+def propagate(q: Quat, omega: Vec3 | None, age_s: float) -> Quat:
+    """The attitude sample q turned on with its constant body rates for age_s (0 <= age <= 1 s):
+    q (x) exp(omega age / 2), so a streamed attitude path is followed between samples and link
+    latency does not become a lag (as the position passthrough does with p + v dt)."""
+    if omega is None or not 0.0 < age_s <= 1.0:
+        return q
+    wx, wy, wz = omega
+    n = math.sqrt(wx * wx + wy * wy + wz * wz)
+    if n < 1e-12:
+        return q
+    h = 0.5 * n * age_s
+    s = math.sin(h) / n
+    dw, dx, dy, dz = math.cos(h), wx * s, wy * s, wz * s
+    qw, qx, qy, qz = q
+    return (qw * dw - qx * dx - qy * dy - qz * dz, qw * dx + qx * dw + qy * dz - qz * dy,
+            qw * dy - qx * dz + qy * dw + qz * dx, qw * dz + qx * dy - qy * dx + qz * dw)
+
+
 @dataclass(frozen=True, slots=True)
 class PvaTarget:
     """A streamed trajectory sample: valid at sim time `t_s`, received at wall time `wall`."""
@@ -79,6 +97,7 @@ class PoseAttitude:
     force: Vec3 | None          # body force [N] (thrust_body * max total thrust)
     climb: float                # ArduCopter thrust meaning when no force/position stream [m/s]
     wall: float
+    t_s: float = 0.0            # sim time the sample is valid at (extrapolated with omega)
 
 
 class FullPoseMixin:
@@ -126,7 +145,8 @@ class FullPoseMixin:
     # ------------------------------------------------------------------ attitude target
     def set_attitude_target(self, q_ned_frd, thrust: float | None,
                             body_rates_frd_rad_s: Vec3 | None = None,
-                            thrust_body: Vec3 | None = None) -> CommandResult:
+                            thrust_body: Vec3 | None = None,
+                            sample_time_s: float | None = None) -> CommandResult:
         """SET_ATTITUDE_TARGET in GUIDED. Omnidirectional airframes: a full attitude target
         independent of the position stream (see the module docstring); others: ArduCopter's
         attitude + climb-rate thrust (body rates and thrust_body ignored, as ArduCopter does)."""
@@ -162,7 +182,9 @@ class FullPoseMixin:
                                           else self.p["PILOT_SPEED_DN"]) / 100.0
         if not self.armed or (self.landed and self._takeoff_alt_ned is None and climb <= 0.0):
             return CommandResult(MavResult.DENIED, "Attitude target ignored: vehicle is not flying")
-        self._pose_att = PoseAttitude(q, omega, force, climb, self.wall())
+        t = self.time_s if sample_time_s is None or not _finite(sample_time_s) \
+            else float(sample_time_s)
+        self._pose_att = PoseAttitude(q, omega, force, climb, self.wall(), t)
         return CommandResult.ok()
 
     def _release_pose_attitude(self) -> None:
@@ -201,10 +223,11 @@ class FullPoseMixin:
                 if att.force is not None or self._pva is None:
                     self._enter_position_hold()           # omni: keeps the reference yaw
             else:
-                r, p, y = quat_to_euler(att.q)
+                q = propagate(att.q, att.omega, self.time_s - att.t_s)
+                r, p, y = quat_to_euler(q)
                 self._att_rp = (r, p)
                 self._yaw_sp = y
-                return replace(sp, q_ned_frd=att.q, omega_ff_frd_rad_s=att.omega,
+                return replace(sp, q_ned_frd=q, omega_ff_frd_rad_s=att.omega,
                                force_frd_n=att.force)
         yaw, yaw_rate = sp.yaw_rad, sp.yaw_rate_rad_s
         if sp.kind in (SetpointKind.ATTITUDE, SetpointKind.ATTITUDE_ALT):

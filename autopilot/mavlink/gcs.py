@@ -289,8 +289,9 @@ class GcsService:
             except FrameError:
                 self.rejected_targets += 1
                 return
-            r = self.vehicle.set_attitude_target(q, thrust, body_rates_frd_rad_s=rates,
-                                                 thrust_body=thrust_body)
+            r = self.vehicle.set_attitude_target(
+                q, thrust, body_rates_frd_rad_s=rates, thrust_body=thrust_body,
+                sample_time_s=sample_time_s(status, m.time_boot_ms))
         else:
             r = self.vehicle.set_attitude_target(q, thrust)
         if r.result != 0:

@@ -136,7 +136,8 @@ def test_attitude_target_fields_omni(fc, fake):
     assert _wait(lambda: len(fake.vehicle.called("set_attitude_target")) == 4)
     calls = fake.vehicle.called("set_attitude_target")
     assert calls[0][1] == pytest.approx(q, abs=1e-7) and calls[0][2] is None
-    assert calls[0][3] == {"body_rates_frd_rad_s": None, "thrust_body": None}
+    assert calls[0][3]["body_rates_frd_rad_s"] is None and calls[0][3]["thrust_body"] is None
+    assert "sample_time_s" in calls[0][3]          # time_boot_ms -> extrapolation with the rates
     assert calls[1][3]["body_rates_frd_rad_s"] == pytest.approx((0.1, -0.2, 0.3), abs=1e-7)
     assert calls[2][3]["body_rates_frd_rad_s"] == pytest.approx((0.1, 0.0, 0.3), abs=1e-7)
     assert calls[3][2] == pytest.approx(0.7) and calls[3][3]["body_rates_frd_rad_s"] is None

@@ -12,7 +12,7 @@ import pytest
 
 from autopilot.commander import mission_exec as mx
 from autopilot.commander.commander import Commander
-from autopilot.commander.full_pose import ATT_SLEW_RAD_S
+from autopilot.commander.full_pose import ATT_SLEW_RAD_S, propagate
 from autopilot.control.attitude_math import euler_to_quat, quat_to_euler
 from autopilot.mission.items import FRAME_GLOBAL_RELATIVE_ALT_INT, FRAME_MISSION, MissionItem
 from autopilot.mission.store import MissionStore
@@ -161,11 +161,15 @@ def test_attitude_target_and_position_stream_both_reach_the_setpoint(omni):
     t0 = k.t
     sp = k.step()
     assert sp.pos_ned_m[0] == pytest.approx(p[0] + v[0] * (sp.time_s - t0), abs=1e-12)
-    assert sp.q_ned_frd == pytest.approx(q, abs=1e-12)
+    # the attitude sample is turned on with its body rates to the setpoint's time
+    assert sp.q_ned_frd == pytest.approx(propagate(q, (0.0, 0.1, 0.0), sp.time_s - t0),
+                                         abs=1e-12)
     assert sp.omega_ff_frd_rad_s == (0.0, 0.1, 0.0) and sp.force_frd_n is None
     # the streams are independent: a new position sample keeps the attitude and vice versa
     k.c.set_guided_target((3.0, 1.0, -6.0), v, None, None, None, sample_time_s=k.t)
-    assert k.step().q_ned_frd == pytest.approx(q, abs=1e-12)
+    sp = k.step()
+    assert sp.q_ned_frd == pytest.approx(propagate(q, (0.0, 0.1, 0.0), sp.time_s - t0),
+                                         abs=1e-12)
     q2 = euler_to_quat(0.0, math.radians(90), 0.0)
     k.c.set_attitude_target(q2, None)
     sp = k.step()
@@ -414,3 +418,19 @@ def test_motor_failure_without_physics_link_changes_nothing(omni):
     omni.c.physics_control = None
     r = omni.c.inject_fault({"motor": {"instance": 1, "mode": "off"}})
     assert r.result == MavResult.FAILED and omni.c.actuator_failures == frozenset()
+
+
+def test_streamed_attitude_is_propagated_with_its_rates():
+    """An attitude sample with body rates is turned on to the current time (no latency lag)."""
+    import math as _m
+    from autopilot.commander.full_pose import propagate
+    q = propagate((1.0, 0.0, 0.0, 0.0), (0.0, 0.8, 0.0), 0.5)
+    assert _m.isclose(q[0], _m.cos(0.2), abs_tol=1e-12) and _m.isclose(q[2], _m.sin(0.2),
+                                                                      abs_tol=1e-12)
+    # body rates compose on the right: about the already-turned body axis
+    q0 = (_m.cos(0.25), 0.0, 0.0, _m.sin(0.25))           # yawed 0.5 rad
+    q1 = propagate(q0, (0.0, 0.4, 0.0), 1.0)
+    from autopilot.control.full_pose import quat_mul
+    expect = quat_mul(q0, (_m.cos(0.2), 0.0, _m.sin(0.2), 0.0))
+    assert all(_m.isclose(a, b, abs_tol=1e-12) for a, b in zip(q1, expect))
+    assert propagate(q0, None, 0.3) == q0 and propagate(q0, (0.0, 1.0, 0.0), 2.0) == q0
