@@ -14,6 +14,8 @@ Our extra keys (ArduPilot ignores unknown ones):
     frame_count        echo of the frame this answers (lets the autopilot refuse stale replies)
     battery            {voltage, current}  (ArduPilot key)
     rpm                [rad/s per rotor]
+    servos             [rad] measured tilt-servo angles, alpha_1..alpha_n then beta_1..beta_n,
+                       unwrapped (tilt-module airframes only; sitl/tilt_modules.py)
     sensors            {imu: {gyro, accel}, baro: {pressure_pa, temperature_c, alt_m},
                         mag: [gauss x3], gps: {...}}; baro/mag/gps only when a new sample exists
     wind               [NED m/s at the vehicle], on_ground (bool)
@@ -25,6 +27,8 @@ physics clock advances only when a new frame is stepped, never on a timeout.
 
 Motor channels: throttle u = (pwm - 1000)/1000 in [0, 1] commands the rotor speed u * max_speed
 (a speed-controlled ESC; u = 0 stops the motor). `rpm` carries rotor speeds in rad/s.
+Tilt-servo channels: pwm = 1500 + (500/pi) * angle, angle wrapped to [-pi, pi]
+(sitl.tilt_modules.angle_to_pwm).
 """
 from __future__ import annotations
 
