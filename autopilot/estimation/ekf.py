@@ -94,6 +94,8 @@ _GPS_TIMEOUT_S = 1.0        # 'gps' health: a fused fix within this time
 _BARO_TIMEOUT_S = 1.0       # no baro this long -> GPS altitude drives the vertical
 _GPS_GAP_S = 1.0            # a fix after this long without GPS may reset the position
 _GPS_REJECT_RESET_S = 5.0   # continuous GPS position rejection this long -> reset to GPS
+_BARO_REJECT_RESET_S = 1.0  # continuous baro rejection this long -> height reset to the baro
+_VZ_RESET_SIGMA = 0.5       # vertical velocity 1-sigma after a height reset [m/s]
 _READY_S = 1.0              # 'ready' needs this long since alignment
 _ATT_SIGMA_OK = 0.1         # roll/pitch 1-sigma limit for 'attitude' [rad]
 _GBIAS_MAX = 0.1
@@ -226,6 +228,7 @@ class EkfEstimator(Estimator):
         self._t_baro_fused = -math.inf
         self._bsum = 0.0
         self._bn = 0
+        self._t_baro_reject0: float | None = None
         # delayed-state history: (t, p - S_p, v - S_v), S = running sum of applied p/v corrections
         self._hist = [None] * _HIST_LEN
         self._hi = 0
@@ -243,7 +246,7 @@ class EkfEstimator(Estimator):
         self._gps_glitch = False
         self.rejected = {"gps_pos": 0, "gps_vel": 0, "baro": 0, "mag": 0}
         self.test_ratio = {"vel": 0.0, "pos_h": 0.0, "pos_v": 0.0, "mag": 0.0}
-        self.resets = {"gps_pos": 0, "nan": 0}
+        self.resets = {"gps_pos": 0, "baro": 0, "nan": 0}
         self.frames_skipped = 0
 
     # -- public diagnostics -------------------------------------------------------------------
@@ -739,18 +742,35 @@ class EkfEstimator(Estimator):
             self.rejected["mag"] += 1
         self.test_ratio["mag"] = abs(ratio)
 
-    def _baro_fuse(self) -> None:
+    def _baro_fuse(self, t: float) -> None:
         """Fuse the mean of the barometer innovations since the last fusion (noise / n). Each
         innovation was taken against the nominal height at its sample time; corrections applied
-        since then (running sum S) are taken off, as for the delayed GPS."""
+        since then (running sum S) are taken off, as for the delayed GPS. Rejected for more than
+        _BARO_REJECT_RESET_S (e.g. a touchdown transient integrated into the height beyond the
+        gate): the height is reset to the barometer and the vertical velocity uncertainty
+        reopened, so GPS velocity is accepted again (counted in resets['baro'])."""
         n = self._bn
         y = self._bsum / n - self._S[2]
         self._bsum = 0.0
         self._bn = 0
-        r = self._fuse_unit(P0 + 2, y, self.baro_noise * self.baro_noise / n)
-        if r < 0.0:
-            self.rejected["baro"] += 1
+        rb = self.baro_noise * self.baro_noise / n
+        r = self._fuse_unit(P0 + 2, y, rb)
         self.test_ratio["pos_v"] = abs(r)
+        if r >= 0.0:
+            self._t_baro_reject0 = None
+            return
+        self.rejected["baro"] += 1
+        if self._t_baro_reject0 is None:
+            self._t_baro_reject0 = t
+        elif t - self._t_baro_reject0 > _BARO_REJECT_RESET_S:
+            self._t_baro_reject0 = None
+            self.resets["baro"] += 1
+            self._set_z(y, self.baro_noise * self.baro_noise)
+            P = self.P
+            P[V0 + 2, :] = 0.0
+            P[:, V0 + 2] = 0.0
+            P[V0 + 2, V0 + 2] = _VZ_RESET_SIGMA * _VZ_RESET_SIGMA
+            self._refresh()
 
     def _estimate(self, t: float) -> Estimate:
         return Estimate(t, tuple(self._p), tuple(self._v), self._q, self._omega, self._acc,
@@ -860,7 +880,7 @@ class EkfEstimator(Estimator):
             self._baro(ba_, t)
         if self._bn and t - self._t_baro_fused >= BARO_FUSE_PERIOD_S:
             self._t_baro_fused = t
-            self._baro_fuse()
+            self._baro_fuse(t)
         g = frame.gps
         if g is not None:
             self._gps(g, t)

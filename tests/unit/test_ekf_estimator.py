@@ -110,6 +110,23 @@ def test_robust_nan_dt0_missing_sensors():
     assert est.report()["flags"] & 128        # CONST_POS_MODE
 
 
+def test_height_reset_after_persistent_baro_rejection():
+    """A height error beyond the baro gate (e.g. a touchdown transient) is not left to drift on
+    the GPS altitude: after 1 s of rejections the height is reset to the barometer."""
+    est = EkfEstimator(ORIGIN, None)
+    frames = list(make_frames(static(euler_to_quat(0.0, 0.0, 0.3)), 8.0, Sensors(**CFG)))
+    for fr in frames[:1000]:                         # 4 s: converged
+        est.update(fr)
+    k = [0.0] * 18
+    k[2] = 0.8                                       # +0.8 m height error, the filter unaware
+    est._inject(k, 1.0)
+    for fr in frames[1000:]:
+        e = est.update(fr)
+    assert est.rejected["baro"] >= 5 and est.resets["baro"] == 1
+    assert abs(e.pos_ned_m[2] - fr.pos_ned_m[2]) < 0.1
+    assert abs(e.vel_ned_m_s[2] - fr.vel_ned_m_s[2]) < 0.1
+
+
 def test_determinism_and_reset():
     frames = list(make_frames(circle(), 4.0, Sensors(**CFG)))
     a = EkfEstimator(ORIGIN, None)
