@@ -21,7 +21,7 @@ import argparse
 import math
 import sys
 
-from omni_link import Fail, OmniVehicle, plt_or_none
+from omni_link import Fail, add_common_args, connect, plt_or_none
 
 WX, WY, AX, AY, Z = 0.135, 0.27, 0.5, 0.7, 1.0
 
@@ -35,19 +35,13 @@ def eight(t: float):
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--connect", default="udpin:127.0.0.1:14550")
-    ap.add_argument("--estimator", choices=("vehicle", "truth", "ekf", "complementary"),
-                    default="vehicle")
+    add_common_args(ap)
     ap.add_argument("--periods", type=float, default=1.0)
     ap.add_argument("--skip", type=float, default=10.0, help="initial transient excluded, s")
     ap.add_argument("--max-error", type=float, default=0.02, help="pass limit on the max, m")
-    ap.add_argument("--plot", default=None, metavar="PNG")
-    ap.add_argument("--wall-timeout", type=float, default=60.0)
     args = ap.parse_args(argv)
-    v = OmniVehicle(args.connect, args.wall_timeout)
-    print(f"figure8: waiting for a vehicle on {args.connect}")
-    if v.m.wait_heartbeat(timeout=args.wall_timeout) is None:
-        print("FAIL: no heartbeat")
+    v = connect(args, "figure8")
+    if v is None:
         return 1
     rec = []                       # (t, pos, desired)
     try:

@@ -17,7 +17,7 @@ import argparse
 import math
 import sys
 
-from omni_link import MAV, Fail, OmniVehicle, plt_or_none
+from omni_link import MAV, Fail, add_common_args, connect, plt_or_none
 
 FAILURE_UNIT_SYSTEM_MOTOR = 101
 FAILURE_TYPE_OFF = 1
@@ -25,21 +25,15 @@ FAILURE_TYPE_OFF = 1
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--connect", default="udpin:127.0.0.1:14550")
-    ap.add_argument("--estimator", choices=("vehicle", "truth", "ekf", "complementary"),
-                    default="vehicle")
+    add_common_args(ap)
     ap.add_argument("--module", type=int, default=1, choices=(1, 2, 3, 4))
     ap.add_argument("--alt", type=float, default=2.0)
     ap.add_argument("--before", type=float, default=5.0)
     ap.add_argument("--after", type=float, default=10.0)
     ap.add_argument("--max-error", type=float, default=0.3)
-    ap.add_argument("--plot", default=None, metavar="PNG")
-    ap.add_argument("--wall-timeout", type=float, default=60.0)
     args = ap.parse_args(argv)
-    v = OmniVehicle(args.connect, args.wall_timeout)
-    print(f"module_failure: waiting for a vehicle on {args.connect}")
-    if v.m.wait_heartbeat(timeout=args.wall_timeout) is None:
-        print("FAIL: no heartbeat")
+    v = connect(args, "module_failure")
+    if v is None:
         return 1
     try:
         home, hold = v.start(args.estimator, args.alt,

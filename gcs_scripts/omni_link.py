@@ -101,6 +101,24 @@ class OmniVehicle(Vehicle):
         return self.t_boot - t0
 
 
+def add_common_args(ap) -> None:
+    """--connect, --estimator, --plot, --wall-timeout: what every experiment script takes."""
+    ap.add_argument("--connect", default="udpin:127.0.0.1:14550", help="pymavlink URL")
+    ap.add_argument("--estimator", choices=("vehicle", *ESTIMATORS), default="vehicle",
+                    help="set AHRS_EKF_TYPE before arming (default: leave it)")
+    ap.add_argument("--plot", default=None, metavar="PNG", help="save the figure")
+    ap.add_argument("--wall-timeout", type=float, default=60.0, help="dead-link timeout, s")
+
+
+def connect(args, name: str) -> OmniVehicle | None:
+    v = OmniVehicle(args.connect, args.wall_timeout)
+    print(f"{name}: waiting for a vehicle on {args.connect}")
+    if v.m.wait_heartbeat(timeout=args.wall_timeout) is None:
+        print("FAIL: no heartbeat")
+        return None
+    return v
+
+
 def quat_mul(a, b):
     aw, ax, ay, az = a
     bw, bx, by, bz = b
@@ -125,4 +143,5 @@ def plt_or_none():
         return None
 
 
-__all__ = ["Fail", "MAV", "OmniVehicle", "plt_or_none", "quat_angle", "quat_mul"]
+__all__ = ["Fail", "MAV", "OmniVehicle", "add_common_args", "connect", "plt_or_none", "quat_angle",
+           "quat_mul"]

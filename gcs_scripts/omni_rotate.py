@@ -17,7 +17,7 @@ import argparse
 import math
 import sys
 
-from omni_link import Fail, OmniVehicle, plt_or_none, quat_angle, quat_mul
+from omni_link import Fail, add_common_args, connect, plt_or_none, quat_angle, quat_mul
 
 
 def profile(s: float, duration: float) -> tuple[float, float]:
@@ -28,19 +28,13 @@ def profile(s: float, duration: float) -> tuple[float, float]:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--connect", default="udpin:127.0.0.1:14550")
-    ap.add_argument("--estimator", choices=("vehicle", "truth", "ekf", "complementary"),
-                    default="vehicle")
+    add_common_args(ap)
     ap.add_argument("--alt", type=float, default=1.5)
     ap.add_argument("--duration", type=float, default=20.0, help="time for the full turn, s")
     ap.add_argument("--max-pos-error", type=float, default=0.05)
-    ap.add_argument("--plot", default=None, metavar="PNG")
-    ap.add_argument("--wall-timeout", type=float, default=60.0)
     args = ap.parse_args(argv)
-    v = OmniVehicle(args.connect, args.wall_timeout)
-    print(f"omni_rotate: waiting for a vehicle on {args.connect}")
-    if v.m.wait_heartbeat(timeout=args.wall_timeout) is None:
-        print("FAIL: no heartbeat")
+    v = connect(args, "omni_rotate")
+    if v is None:
         return 1
     rec = []                      # (s, pos, q_target)
     try:

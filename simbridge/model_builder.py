@@ -46,15 +46,26 @@ def build_mjcf(af: Airframe, timestep_s: float = 0.001, gravity: float = G) -> s
     tm = tilt_modules_of(af)
     if tm is not None:
         return _build_tilt_mjcf(af, tm, timestep_s, gravity)
+    rotors = "\n".join(
+        f'      <site name="rotor{i}" type="cylinder" size="0.05 0.003" pos="{_f(ro.position_frd_m)}"'
+        f' rgba="0.2 0.6 1 0.4"/>' for i, ro in enumerate(af.rotors))
+    inertial = f'<inertial pos="0 0 0" mass="{af.mass_kg!r}" diaginertia="{_f(af.inertia_kg_m2)}"/>'
+    return _mjcf(af, timestep_s, gravity, inertial, rotors)
+
+
+def _gear_geoms(af: Airframe) -> str:
     r = af.body.gear_radius_m
-    gear = "\n".join(
+    return "\n".join(
         f'      <geom name="gear{i}" type="sphere" size="{r!r}" pos="{_f(p)}" '
         f'contype="1" conaffinity="0" condim="3" friction="{GEAR_FRICTION}" '
         f'solref="{CONTACT_SOLREF}" solimp="{CONTACT_SOLIMP}"/>'
         for i, p in enumerate(af.body.gear_points_frd_m))
-    rotors = "\n".join(
-        f'      <site name="rotor{i}" type="cylinder" size="0.05 0.003" pos="{_f(ro.position_frd_m)}"'
-        f' rgba="0.2 0.6 1 0.4"/>' for i, ro in enumerate(af.rotors))
+
+
+def _mjcf(af: Airframe, timestep_s: float, gravity: float, inertial: str, children: str,
+          actuators: str = "") -> str:
+    """The one MJCF template: NED world with the turned-over ground plane, the vehicle's free
+    body with `inertial`, an IMU site, `children` (rotor sites or module bodies) and the gear."""
     return f"""<mujoco model="{af.name}">
   <compiler angle="radian"/>
   <option timestep="{timestep_s!r}" integrator="RK4" gravity="0 0 {gravity!r}" cone="elliptic"/>
@@ -64,12 +75,12 @@ def build_mjcf(af: Airframe, timestep_s: float = 0.001, gravity: float = G) -> s
           rgba="0.5 0.6 0.5 1"/>
     <body name="vehicle" pos="0 0 {start_height_m(af)!r}">
       <freejoint name="root"/>
-      <inertial pos="0 0 0" mass="{af.mass_kg!r}" diaginertia="{_f(af.inertia_kg_m2)}"/>
+      {inertial}
       <site name="imu" pos="0 0 0"/>
-{rotors}
-{gear}
+{children}
+{_gear_geoms(af)}
     </body>
-  </worldbody>
+  </worldbody>{actuators}
 </mujoco>
 """
 
@@ -207,12 +218,6 @@ def _build_tilt_mjcf(af: Airframe, tm: TiltModuleSet, timestep_s: float, gravity
     two actuated hinge joints per module (`_tilt_bodies`, `_tilt_actuators`). Ideal actuators:
     one rigid body with the YAML's mass/inertia; the simulator turns the thrust axes itself."""
     m_hub, com, j = hub_inertial(af, tm)
-    r = af.body.gear_radius_m
-    gear = "\n".join(
-        f'      <geom name="gear{i}" type="sphere" size="{r!r}" pos="{_f(p)}" '
-        f'contype="1" conaffinity="0" condim="3" friction="{GEAR_FRICTION}" '
-        f'solref="{CONTACT_SOLREF}" solimp="{CONTACT_SOLIMP}"/>'
-        for i, p in enumerate(af.body.gear_points_frd_m))
     full = _f([j[0, 0], j[1, 1], j[2, 2], j[0, 1], j[0, 2], j[1, 2]])
     if tm.ideal_actuators:
         modules = "\n".join(
@@ -224,20 +229,5 @@ def _build_tilt_mjcf(af: Airframe, tm: TiltModuleSet, timestep_s: float, gravity
         gains = servo_gains(tm, timestep_s)
         modules = _tilt_bodies(tm, gains)
         actuators = f"\n  <actuator>\n{_tilt_actuators(tm, gains)}\n  </actuator>"
-    return f"""<mujoco model="{af.name}">
-  <compiler angle="radian"/>
-  <option timestep="{timestep_s!r}" integrator="RK4" gravity="0 0 {gravity!r}" cone="elliptic"/>
-  <worldbody>
-    <geom name="ground" type="plane" size="0 0 1" quat="0 1 0 0" contype="0" conaffinity="1"
-          condim="3" friction="{GEAR_FRICTION}" solref="{CONTACT_SOLREF}" solimp="{CONTACT_SOLIMP}"
-          rgba="0.5 0.6 0.5 1"/>
-    <body name="vehicle" pos="0 0 {start_height_m(af)!r}">
-      <freejoint name="root"/>
-      <inertial pos="{_f(com)}" mass="{m_hub!r}" fullinertia="{full}"/>
-      <site name="imu" pos="0 0 0"/>
-{modules}
-{gear}
-    </body>
-  </worldbody>{actuators}
-</mujoco>
-"""
+    inertial = f'<inertial pos="{_f(com)}" mass="{m_hub!r}" fullinertia="{full}"/>'
+    return _mjcf(af, timestep_s, gravity, inertial, modules, actuators)
