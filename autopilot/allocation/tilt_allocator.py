@@ -94,6 +94,7 @@ class TiltAllocator(Allocator):
         if tm.ideal_actuators:
             self.lead_s = (0.0, 0.0)
         self.use_lead = True
+        self._clamped = False
         self.alpha_meas: list[float] | None = None
         self.beta_meas: list[float] | None = None
         self.rotor_meas: tuple[float, ...] = ()
@@ -200,7 +201,9 @@ class TiltAllocator(Allocator):
         return u_t + k_f * u_f, k_f, k_t
 
     def _max_norm(self, u: np.ndarray) -> float:
-        return float(np.max(np.linalg.norm(u.reshape(self.n, 3), axis=1)))
+        v = u.tolist()
+        return math.sqrt(max(v[k] * v[k] + v[k + 1] * v[k + 1] + v[k + 2] * v[k + 2]
+                             for k in range(0, 3 * self.n, 3)))
 
     def _bisect(self, fn) -> float:
         lo, hi = 0.0, 1.0
@@ -222,32 +225,34 @@ class TiltAllocator(Allocator):
             return _nearest(a0, ref_a), b
         a0 = math.asin(max(-1.0, min(1.0, pb / f)))
         b0 = math.atan2(pa, pc)
+        if self.ranges_a is None and self.ranges_b is None:     # continuous servos: fast path
+            a1, b1 = _nearest(a0, ref_a), _nearest(b0, ref_b)
+            a2, b2 = _nearest(math.pi - a0, ref_a), _nearest(b0 + math.pi, ref_b)
+            if abs(a2 - ref_a) + abs(b2 - ref_b) < abs(a1 - ref_a) + abs(b1 - ref_b):
+                return a2, b2
+            return a1, b1
         best = None
         for a, b in ((a0, b0), (math.pi - a0, b0 + math.pi)):
-            a = _nearest(a, ref_a)
-            b = _nearest(b, ref_b)
-            if not (self._in_range(a, self.ranges_a) and self._in_range(b, self.ranges_b)):
-                a, b = self._into_range(a, self.ranges_a), self._into_range(b, self.ranges_b)
-                cost = 10.0 + abs(a - ref_a) + abs(b - ref_b)
-            else:
-                cost = abs(a - ref_a) + abs(b - ref_b)
+            a, ok_a = self._fit(a, ref_a, self.ranges_a)
+            b, ok_b = self._fit(b, ref_b, self.ranges_b)
+            cost = abs(a - ref_a) + abs(b - ref_b) + (0.0 if ok_a and ok_b else 100.0)
             if best is None or cost < best[0]:
                 best = (cost, a, b)
+        if best[0] >= 100.0:
+            self._clamped = True         # no in-range solution: the wrench is not met
         return best[1], best[2]
 
     @staticmethod
-    def _in_range(a: float, rng) -> bool:
-        return rng is None or rng[0] - 1e-9 <= a <= rng[1] + 1e-9
-
-    @staticmethod
-    def _into_range(a: float, rng) -> float:
+    def _fit(a: float, ref: float, rng) -> tuple[float, bool]:
+        """The equivalent of a (mod 2 pi) nearest ref inside the range; (clamped, False) if
+        no equivalent is inside."""
+        a = _nearest(a, ref)
         if rng is None:
-            return a
-        # the equivalent of a inside the range if one exists, else the nearer limit
-        for k in (0, 1, -1):
-            if rng[0] <= a + k * TWO_PI <= rng[1]:
-                return a + k * TWO_PI
-        return min(rng[1], max(rng[0], a))
+            return a, True
+        inside = [a + k * TWO_PI for k in (-2, -1, 0, 1, 2) if rng[0] <= a + k * TWO_PI <= rng[1]]
+        if inside:
+            return min(inside, key=lambda x: abs(x - ref)), True
+        return min(rng[1], max(rng[0], a)), False
 
     def _angles_for_direction(self, d_frd: np.ndarray) -> list[tuple[float, float]]:
         out = []
@@ -261,6 +266,8 @@ class TiltAllocator(Allocator):
             return self.idle(wrench.time_s, armed)
         u, k_f, k_t = self.solve(wrench.force_frd_n + wrench.torque_frd_nm)
         self.last_u = u
+        ul = u.tolist()
+        self._clamped = False
         failed = self.failed
         w_cmd = [0.0] * self.n
         f_out = [0.0] * self.n
@@ -271,8 +278,8 @@ class TiltAllocator(Allocator):
         k_rate = dt / (dt + RATE_FILTER_S) if 0.0 < dt < 0.1 else 0.0
         lead_a, lead_b = self.lead_s if self.use_lead else (0.0, 0.0)
         for i in range(self.n):
-            ui = u[3 * i:3 * i + 3]
-            f = math.sqrt(float(ui @ ui))
+            ui = ul[3 * i:3 * i + 3]
+            f = math.sqrt(ui[0] * ui[0] + ui[1] * ui[1] + ui[2] * ui[2])
             ref_a = am[i] if am is not None else self.alpha_tgt[i]
             ref_b = bm[i] if bm is not None else self.beta_tgt[i]
             if i in failed or f < 1e-6:
@@ -292,7 +299,7 @@ class TiltAllocator(Allocator):
             if self.project and am is not None and f > 0.0:
                 ca = math.cos(am[i])
                 g = (ca * math.sin(bm[i]), math.sin(am[i]), ca * math.cos(bm[i]))
-                f = max(0.0, float(ui[0]) * g[0] + float(ui[1]) * g[1] + float(ui[2]) * g[2])
+                f = max(0.0, ui[0] * g[0] + ui[1] * g[1] + ui[2] * g[2])
             f_out[i] = f
             if i in failed:
                 w_cmd[i] = self.w_arm
@@ -300,7 +307,7 @@ class TiltAllocator(Allocator):
                 w_cmd[i] = min(self.w_max, max(self.w_min, math.sqrt(f / self.k1)))
         self.last_w_cmd = w_cmd
         self.last_f = f_out
-        sat = k_f < 0.999 or k_t < 0.999
+        sat = k_f < 0.999 or k_t < 0.999 or self._clamped
         return ActuatorCommand(time_s=wrench.time_s, rotor_speed_rad_s=tuple(w_cmd),
                                pwm_us=self._pwm(w_cmd), saturated=sat,
                                wrench_achieved=(k_f, k_f, k_f, k_t, k_t, k_t))

@@ -168,3 +168,33 @@ def test_idle_points_thrust_up_and_disarmed_centres(af, alloc):
     assert cmd.pwm_us[0] > 1000
     cmd = alloc.idle(0.0, False)
     assert cmd.pwm_us[:4] == (1000.0,) * 4 and cmd.pwm_us[4:12] == (1500.0,) * 8
+
+
+def test_ranged_servos_stay_in_range(af):
+    """A variant with ranged servos (alpha +-100 deg, beta +-170 deg): over a full pitch turn
+    every commanded angle stays inside its range; where an in-range solution of eq. 16 exists
+    (one of the two branches) the wrench is met exactly, elsewhere saturation is reported.
+    Geometry: modules 1 and 3 turn beta through 360 deg at alpha = 0 and cannot use the other
+    branch (alpha = 180 deg) there, so each misses a 20 deg wedge: ~89 % of the turn is met."""
+    import copy
+    import dataclasses
+    extra = copy.deepcopy({k: v for k, v in af.extra.items() if not k.startswith("_")})
+    extra["tilt_modules"]["alpha_servo"]["range_deg"] = [-100, 100]
+    extra["tilt_modules"]["beta_servo"]["range_deg"] = [-170, 170]
+    ranged = dataclasses.replace(af, extra=extra)
+    al = TiltAllocator(ranged)
+    al.project = False
+    lo_a, hi_a = al.ranges_a
+    lo_b, hi_b = al.ranges_b
+    met = 0
+    for k in range(0, 721):
+        rot = Rotation.from_euler("y", 0.5 * k, degrees=True)
+        w = np.concatenate([_weight_body(af, rot), np.zeros(3)])
+        cmd = al.allocate(Wrench(0.0, tuple(w[:3]), tuple(w[3:])), _est(), True)
+        assert all(lo_a - 1e-9 <= a <= hi_a + 1e-9 for a in al.alpha_tgt)
+        assert all(lo_b - 1e-9 <= b <= hi_b + 1e-9 for b in al.beta_tgt)
+        back = al.forward(al.last_f, al.alpha_tgt, al.beta_tgt)
+        ok = np.max(np.abs(back - w)) < 1e-6
+        met += ok
+        assert cmd.saturated == (not ok)
+    assert met > 0.85 * 721
