@@ -27,7 +27,9 @@ Steps per frame:
      constant, the rate low-passed over 20 ms), which removes the ramp lag of a first-order servo.
   5. Thrust: optionally the force projected on the measured (lagging) thrust axis,
      f_i = max(0, u_i . g(alpha_meas, beta_meas)), so a servo still on its way does not push
-     in the wrong direction; rotor speed W_i = sqrt(f_i / k1) (eq. 3).
+     in the wrong direction; rotor speed W_i = sqrt(f_i / k1) (eq. 3). A servo more than 3 deg
+     from its allocated angle (slew-rate limited) is reported as saturation, like a tilt range
+     without a solution, so the position integrator does not wind up meanwhile.
 
 Failures: told (`set_told_failures`, from MAV_CMD_INJECT_FAILURE) or detected from the motor
 speed feedback (measured speed below half its command for TILT_FAIL_TIME while commanded above
@@ -48,6 +50,7 @@ from sitl.tilt_modules import angle_to_pwm, tilt_modules_of
 
 TWO_PI = 2.0 * math.pi
 RATE_FILTER_S = 0.02      # low-pass on the allocated angle rates used for the servo lead
+ALIGNED_COS = math.cos(math.radians(3.0))   # measured axis within 3 deg of the allocated one
 
 
 def _nearest(angle: float, ref: float) -> float:
@@ -93,6 +96,7 @@ class TiltAllocator(Allocator):
         self.lead_s = (tm.alpha_servo.time_constant_s, tm.beta_servo.time_constant_s)
         if tm.ideal_actuators:
             self.lead_s = (0.0, 0.0)
+        self.max_rate = (tm.alpha_servo.max_rate_rad_s, tm.beta_servo.max_rate_rad_s)
         self.use_lead = True
         self._clamped = False
         self.alpha_meas: list[float] | None = None
@@ -288,9 +292,12 @@ class TiltAllocator(Allocator):
                     f = 0.0
             else:
                 a, b = self._pick(i, f, ui, ref_a, ref_b)
-            if k_rate > 0.0:
-                self._rate_a[i] += k_rate * ((a - self.alpha_tgt[i]) / dt - self._rate_a[i])
-                self._rate_b[i] += k_rate * ((b - self.beta_tgt[i]) / dt - self._rate_b[i])
+            if k_rate > 0.0:                  # target rates, within the servos' slew limits
+                ra, rb = self.max_rate
+                self._rate_a[i] = max(-ra, min(ra, self._rate_a[i] + k_rate * (
+                    (a - self.alpha_tgt[i]) / dt - self._rate_a[i])))
+                self._rate_b[i] = max(-rb, min(rb, self._rate_b[i] + k_rate * (
+                    (b - self.beta_tgt[i]) / dt - self._rate_b[i])))
             self.alpha_tgt[i], self.beta_tgt[i] = a, b
             # servo lag compensation: a first-order servo of time constant T follows
             # target + T * target' with no steady lag on a ramp
@@ -299,7 +306,10 @@ class TiltAllocator(Allocator):
             if self.project and am is not None and f > 0.0:
                 ca = math.cos(am[i])
                 g = (ca * math.sin(bm[i]), math.sin(am[i]), ca * math.cos(bm[i]))
-                f = max(0.0, ui[0] * g[0] + ui[1] * g[1] + ui[2] * g[2])
+                along = ui[0] * g[0] + ui[1] * g[1] + ui[2] * g[2]
+                if along < ALIGNED_COS * f:
+                    self._clamped = True      # a servo is still slewing: wrench not met
+                f = max(0.0, along)
             f_out[i] = f
             if i in failed:
                 w_cmd[i] = self.w_arm

@@ -156,8 +156,11 @@ def test_projection_on_lagging_servo(af, alloc):
     a = list(alloc.alpha_cmd)
     b = [x + math.pi / 2 for x in alloc.beta_cmd]
     alloc.observe(_frame(0.0, (600.0,) * 4, tuple(a + b)), True)
-    alloc.allocate(w, _est(), True)
+    cmd = alloc.allocate(w, _est(), True)
     assert max(alloc.last_f) < 1e-9
+    assert cmd.saturated                       # slewing servos: the wrench is not met
+    alloc.observe(_frame(0.0, (600.0,) * 4, tuple(alloc.alpha_tgt + alloc.beta_tgt)), True)
+    assert not alloc.allocate(w, _est(), True).saturated
 
 
 def test_idle_points_thrust_up_and_disarmed_centres(af, alloc):
