@@ -100,9 +100,11 @@ def run(args, estimator: str) -> dict:
         p = json.loads(prof.read_text())
         per = p["stage_us_per_frame"]
         wall = p["wall_us_per_frame"]
-        out["estimator_us"] = per.get("estimator", float("nan"))
-        print(f"[{estimator}] estimator update: {out['estimator_us']:.1f} us per step "
-              f"(AHRS_EKF_TYPE {est}, mean over the run)")
+        idle = per.get("est_idle", 0.0)
+        out["estimator_us"] = per.get("estimator", float("nan")) + idle
+        print(f"[{estimator}] estimator: {out['estimator_us']:.1f} us per step (AHRS_EKF_TYPE {est}, "
+              f"mean over the run) = update() {per.get('estimator', float('nan')):.1f} us + "
+              f"{idle:.1f} us deferred (covariance prediction, fusions) done in the overlap (est_idle)")
         print(f"[{estimator}] autopilot loop over the whole run (boot, take-off, hover): "
               f"{p['frames']} frames at {p['frame_rate_hz']} Hz, {wall:.1f} us wall per frame = "
               f"{1e6 / wall / p['frame_rate_hz']:.1f}x real time")

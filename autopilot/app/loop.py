@@ -35,7 +35,7 @@ from sitl.airframe import Airframe
 from sitl.geo import GeoOrigin
 
 STAGES = ("physics", "parse", "estimator", "commander", "controller", "allocator", "overlap",
-          "pacing")
+          "pacing", "est_idle")         # est_idle: estimator work done in the overlap (part of it)
 
 
 def make_estimator(params, origin: GeoOrigin):
@@ -211,6 +211,11 @@ class Autopilot:
         if rec is not None:
             self.logs.sensor_line(self._pending_raw)
             self.logs.frame(*rec)
+        idle = getattr(self.estimator, "idle_work", None)
+        if idle is not None:
+            t1 = time.perf_counter()
+            idle()                          # e.g. the EKF's covariance prediction
+            self.prof["est_idle"] += time.perf_counter() - t1
         if self._gcs_now:
             self._service_gcs()
         self._gcs_dt = time.perf_counter() - t0

@@ -66,7 +66,7 @@ DEFAULTS: dict[str, float] = {
     "EKF_MAGE_NOISE": 1e-5,    # earth magnetic field random walk [gauss/sqrt(s)]
     "EKF_POS_SIG_MAX": 5.0,  # horizontal position 1-sigma above which 'position' is unhealthy [m]
     "EKF_DR_TIMEOUT": 30.0,    # dead reckoning without GPS at most this long [s]
-    "EKF_COV_HZ": 100.0,       # covariance prediction rate [Hz]
+    "EKF_COV_HZ": 50.0,        # covariance prediction rate [Hz]
 }
 
 # name -> (min, max, unit, description), for the parameter schema
@@ -103,16 +103,18 @@ _ABIAS_MAX = 1.0
 _VAR_MIN = 1e-12
 _VAR_MAX = 1e6
 _HIST_LEN = 512
+_HIST_EVERY = 4             # frames between history entries (8 s of history at 250 Hz)
 _CONST_POS_NOISE = 0.5      # CONST_POS_MODE pseudo measurement noise [m]
 _CONST_POS_HZ = 10.0
-_SYM_EVERY = 10             # covariance predictions between symmetrise/clamp/NaN checks
+_SYM_EVERY = 5              # covariance predictions between symmetrise/noise/clamp/NaN
 _FIELD_INIT_TILT_SIG = 0.01   # 3-axis magnetometer fusion once roll/pitch 1-sigma < this [rad]
 _FIELD_SIGMA0 = 0.002       # earth-field uncertainty at initialisation beyond the attitude's [G]
-_DEC_NOISE = 0.02           # declination pseudo-measurement noise [rad]
+_DEC_NOISE = 0.01           # declination pseudo-measurement noise [rad]
 _MAG_MIN_N = 0.05           # field samples weaker than this are ignored [G]
 
 MAG_FUSE_PERIOD_S = 0.2     # magnetometer: samples averaged in NED and fused at 5 Hz
 BARO_FUSE_PERIOD_S = 0.1    # barometer: innovations averaged and fused at 10 Hz
+_DEC_PERIOD_S = 1.0         # declination pseudo-measurement at 1 Hz
 
 P0, V0, A0, BG0, BA0, M0 = 0, 3, 6, 9, 12, 15
 
@@ -154,6 +156,20 @@ def _finite3(v) -> bool:
 
 class EkfEstimator(Estimator):
     name = "ekf"
+    # slots: the per-frame path reads ~25 attributes; in the two-process loop the caches are cold
+    # at every frame, and slot access touches less memory than the instance dict
+    __slots__ = ('P', '_F', '_FT', '_Ff', '_PT', '_Pd', '_R', '_S', '_acc', '_acc_T', '_acc_sum',
+                 '_aligned', '_attv', '_ba', '_bad', '_bg', '_bn', '_bsum', '_cov_due', '_cov_job',
+                 '_dec', '_dec_c', '_dec_s', '_dirty', '_dt2', '_dvx', '_dvy', '_dvz', '_gate2',
+                 '_gps_glitch', '_h', '_have_baro', '_have_field', '_have_gps', '_have_z', '_hi',
+                 '_hist', '_hn', '_hk', '_m', '_mn', '_msum', '_ncov', '_omega', '_p', '_ph', '_ph_max',
+                 '_q', '_qsum', '_rows', '_pend', '_pend_mag', '_pend_baro', '_pend_const',
+                 '_pend_gps', '_pend_t', '_t0', '_t_align', '_t_baro', '_t_baro_fused',
+                 '_t_baro_reject0', '_t_const', '_t_dec', '_t_gps', '_t_gps_reject0', '_t_gps_rx',
+                 '_t_last', '_t_mag_fused', '_tmp', '_v', 'abias_noise', 'acc_noise',
+                 'baro_noise', 'cov_dt', 'dr_timeout', 'frames_skipped', 'gate', 'gbias_noise',
+                 'gps_p_noise', 'gps_v_noise', 'gyro_noise', 'mag_noise', 'mage_noise', 'origin',
+                 'pos_sigma_max', 'rejected', 'resets', 'test_ratio')
 
     def __init__(self, origin: GeoOrigin, params=None):
         self.origin = origin
@@ -216,6 +232,14 @@ class EkfEstimator(Estimator):
         self._attv = math.inf            # max(P[6,6], P[7,7])
         self._ncov = 0
         self._bad = False
+        self._dirty = False              # P changed since the health figures were refreshed
+        self._cov_job = None             # (T, dV, sum dt^2, R) of a due covariance prediction
+        self._qsum = [0.0] * 6           # process noise not yet added (see _run_cov)
+        # deferred work of the last frame (see _run_pending)
+        self._pend = False
+        self._pend_mag = self._pend_baro = self._pend_const = False
+        self._pend_gps = None
+        self._pend_t = 0.0
         # covariance prediction accumulators
         self._acc_T = 0.0
         self._dvx = self._dvy = self._dvz = 0.0
@@ -224,6 +248,7 @@ class EkfEstimator(Estimator):
         self._t_mag_fused = -math.inf
         self._msum = [0.0, 0.0, 0.0]
         self._mn = 0
+        self._t_dec = -math.inf
         # barometer accumulator (innovations + running correction sum at the sample)
         self._t_baro_fused = -math.inf
         self._bsum = 0.0
@@ -233,6 +258,7 @@ class EkfEstimator(Estimator):
         self._hist = [None] * _HIST_LEN
         self._hi = 0
         self._hn = 0
+        self._hk = 0
         self._S = [0.0] * 6
         # aiding bookkeeping
         self._have_gps = False
@@ -443,11 +469,65 @@ class EkfEstimator(Estimator):
         return self._at(self._hist_entry(tf), tf)
 
     def _predict_cov(self) -> None:
+        """A covariance prediction is due: snapshot the accumulated IMU deltas and the attitude;
+        the prediction itself runs in idle_work() (the loop calls it while the physics steps) or
+        at the start of the next update(), whichever comes first, so the results do not depend
+        on whether idle_work() is called."""
+        if self._cov_job is not None:
+            self._run_cov()
         T = self._acc_T
         if T <= 0.0:
             return
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = self._R
-        dvx, dvy, dvz = self._dvx, self._dvy, self._dvz
+        self._cov_job = (T, self._dvx, self._dvy, self._dvz, self._dt2, self._R)
+        self._pend = True
+        self._acc_T = 0.0
+        self._dvx = self._dvy = self._dvz = 0.0
+        self._dt2 = 0.0
+
+    def idle_work(self) -> None:
+        """Run the pending work of the last update() now: the covariance prediction that came
+        due and the measurement fusions of that frame (call between frames, e.g. while the
+        physics steps, as the autopilot loop does; optional: the next update() runs it first
+        otherwise, so the results do not depend on whether or when it is called)."""
+        if self._pend:
+            self._run_pending()
+
+    def _run_pending(self) -> None:
+        """The deferred part of a frame, in the order it would have run inside update(): the
+        covariance prediction, then magnetometer, barometer, GPS and CONST_POS fusions, all
+        against the state at the end of that frame. The estimate returned for a frame is
+        therefore the prediction before that frame's fusions (4 ms at 250 Hz)."""
+        self._pend = False
+        if self._cov_job is not None:
+            self._run_cov()
+        t = self._pend_t
+        if self._pend_mag:
+            self._pend_mag = False
+            self._mag_fuse(t)
+        if self._pend_baro:
+            self._pend_baro = False
+            self._baro_fuse(t)
+        g = self._pend_gps
+        if g is not None:
+            self._pend_gps = None
+            self._gps(g, t)
+        if self._pend_const:
+            self._pend_const = False
+            if not self._have_gps:
+                # CONST_POS_MODE: hold the horizontal position at the alignment point
+                rc = _CONST_POS_NOISE * _CONST_POS_NOISE
+                self._fuse_unit(P0, -self._p[0], rc, force=True)
+                self._fuse_unit(P0 + 1, -self._p[1], rc, force=True)
+                if not self._have_z:
+                    self._fuse_unit(P0 + 2, -self._p[2], rc, force=True)
+        if self._dirty:
+            self._dirty = False
+            self._refresh()
+
+    def _run_cov(self) -> None:
+        T, dvx, dvy, dvz, dt2, R = self._cov_job
+        self._cov_job = None
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
         # F = I + (p <- T v) + (v <- -[dV]x dtheta - R T dba) + (dtheta <- -R T dbg)
         a00, a01, a02 = -r00 * T, -r01 * T, -r02 * T
         a10, a11, a12 = -r10 * T, -r11 * T, -r12 * T
@@ -458,30 +538,37 @@ class EkfEstimator(Estimator):
         P, tmp = self.P, self._tmp
         np.dot(self._F, P, out=tmp)
         np.dot(tmp, self._FT, out=P)
-        dt2 = self._dt2
         qv = self.acc_noise * self.acc_noise * dt2
         qa = self.gyro_noise * self.gyro_noise * dt2
         qbg = self.gbias_noise * self.gbias_noise * T
         qba = self.abias_noise * self.abias_noise * T
         qm = self.mage_noise * self.mage_noise * T if self._have_field else 0.0
         qp = 1e-9 * T
-        Pd = self._Pd
-        np.add(Pd, (qp, qp, qp, qv, qv, qv, qa, qa, qa, qbg, qbg, qbg, qba, qba, qba,
-                    qm, qm, qm), out=Pd)
-        self._acc_T = 0.0
-        self._dvx = self._dvy = self._dvz = 0.0
-        self._dt2 = 0.0
+        # process noise summed here and added to the diagonal with the symmetrisation, every
+        # _SYM_EVERY predictions (0.1 s at 50 Hz: one numpy call instead of one per prediction)
+        q = self._qsum
+        q[0] += qp
+        q[1] += qv
+        q[2] += qa
+        q[3] += qbg
+        q[4] += qba
+        q[5] += qm
         self._ncov += 1
         if self._ncov >= _SYM_EVERY:
             self._ncov = 0
             self._fix_cov()
-        self._refresh()
+        self._dirty = True
 
     def _fix_cov(self) -> None:
+        """Symmetrise, add the process noise summed since the last call, range/NaN check."""
         P, tmp = self.P, self._tmp
         np.add(P, P.T, out=tmp)
         np.multiply(tmp, 0.5, out=P)
         d = self._Pd
+        qp, qv, qa, qbg, qba, qm = self._qsum
+        self._qsum = [0.0] * 6
+        np.add(d, (qp, qp, qp, qv, qv, qv, qa, qa, qa, qbg, qbg, qbg, qba, qba, qba,
+                   qm, qm, qm), out=d)
         lo, hi = d.min(), d.max()
         if not (lo - lo == 0.0 and hi - hi == 0.0):
             self._bad = True
@@ -542,7 +629,7 @@ class EkfEstimator(Estimator):
         k = row.copy()                           # P h (h = e_i); K = k / S
         _dger(-1.0 / S, k, k, a=self._PT, overwrite_a=1)     # P <- P - k k^T / S, in place
         self._inject(k.tolist(), y / S)
-        self._refresh()
+        self._dirty = True
         return ratio
 
     def _h_ratio(self, h, idx, val, y: float, r: float):
@@ -564,7 +651,7 @@ class EkfEstimator(Estimator):
             return -ratio, None
         _dger(-1.0 / S, pht, pht, a=self._PT, overwrite_a=1)     # P <- P - P h h^T P / S
         dth = self._inject(pht.tolist(), y / S)
-        self._refresh()
+        self._dirty = True
         return ratio, dth
 
     def _reset_horiz(self, n, e, vn, ve, tf: float, var_p: float, var_v: float) -> None:
@@ -704,7 +791,10 @@ class EkfEstimator(Estimator):
             zn, ze, zd = (zn + ay * zd - az * ze, ze + az * zn - ax * zd,
                           zd + ax * ze - ay * zn)
         self.test_ratio["mag"] = worst
-        # declination: the field's azimuth is EST_MAG_DEC
+        # declination: the field's azimuth is EST_MAG_DEC (1 Hz)
+        if t - self._t_dec < _DEC_PERIOD_S:
+            return
+        self._t_dec = t
         mn, me = m[0], m[1]
         mh2 = mn * mn + me * me
         if mh2 > 1e-6:
@@ -786,6 +876,8 @@ class EkfEstimator(Estimator):
         if t - t != 0.0:
             self.frames_skipped += 1
             return self._estimate(self._t_last if self._t_last is not None else 0.0)
+        if self._pend:
+            self._run_pending()
         if not self._aligned:
             self._try_align(frame)
             self._t_last = t
@@ -821,7 +913,8 @@ class EkfEstimator(Estimator):
                 x = qw * dx + qx * dw + qy * dz - qz * dy
                 y = qw * dy - qx * dz + qy * dw + qz * dx
                 z = qw * dz + qx * dy - qy * dx + qz * dw
-                n = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
+                # |q| stays 1 to rounding (unit * unit); one Newton step of 1/sqrt keeps it there
+                n = 1.5 - 0.5 * (w * w + x * x + y * y + z * z)
                 if w < 0.0:
                     n = -n
                 w, x, y, z = w * n, x * n, y * n, z * n
@@ -872,26 +965,24 @@ class EkfEstimator(Estimator):
                 s_[1] += r10 * mx + r11 * my + r12 * mz
                 s_[2] += r20 * mx + r21 * my + r22 * mz
                 self._mn += 1
+        # the fusions themselves are deferred to idle_work() / the next update() (see there)
         if self._mn and t - self._t_mag_fused >= MAG_FUSE_PERIOD_S:
             self._t_mag_fused = t
-            self._mag_fuse(t)
+            self._pend_mag = self._pend = True
         ba_ = frame.baro_alt_m
         if ba_ is not None and ba_ - ba_ == 0.0:
             self._baro(ba_, t)
         if self._bn and t - self._t_baro_fused >= BARO_FUSE_PERIOD_S:
             self._t_baro_fused = t
-            self._baro_fuse(t)
+            self._pend_baro = self._pend = True
         g = frame.gps
         if g is not None:
-            self._gps(g, t)
+            self._pend_gps = g
+            self._pend = True
         if not self._have_gps and t - self._t_const >= 1.0 / _CONST_POS_HZ:
-            # CONST_POS_MODE: hold the horizontal position at the alignment point
             self._t_const = t
-            rc = _CONST_POS_NOISE * _CONST_POS_NOISE
-            self._fuse_unit(P0, -self._p[0], rc, force=True)
-            self._fuse_unit(P0 + 1, -self._p[1], rc, force=True)
-            if not self._have_z:
-                self._fuse_unit(P0 + 2, -self._p[2], rc, force=True)
+            self._pend_const = self._pend = True
+        self._pend_t = t
         # --- sanity
         p, v, q = self._p, self._v, self._q
         chk = p[0] + p[1] + p[2] + v[0] + v[1] + v[2] + q[0] + q[1] + q[2] + q[3]
@@ -901,14 +992,23 @@ class EkfEstimator(Estimator):
             self.resets["nan"] = n_nan
             return Estimate(t, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0),
                             (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), False, False)
-        # history (inline _push_hist) and the estimate (inline _pos_ok)
-        S = self._S
-        i = self._hi
-        self._hist[i] = (t, p[0] - S[0], p[1] - S[1], p[2] - S[2],
-                         v[0] - S[3], v[1] - S[4], v[2] - S[5])
-        self._hi = i + 1 if i + 1 < _HIST_LEN else 0
-        if self._hn < _HIST_LEN:
-            self._hn += 1
+        if self._dirty:
+            self._dirty = False
+            self._refresh()
+        # history every _HIST_EVERY frames (inline _push_hist; a lookup extrapolates from the
+        # entry at or before the fix time with its velocity: < 1 mm over 16 ms) and the estimate
+        # (inline _pos_ok)
+        k = self._hk + 1
+        if k >= _HIST_EVERY:
+            k = 0
+            S = self._S
+            i = self._hi
+            self._hist[i] = (t, p[0] - S[0], p[1] - S[1], p[2] - S[2],
+                             v[0] - S[3], v[1] - S[4], v[2] - S[5])
+            self._hi = i + 1 if i + 1 < _HIST_LEN else 0
+            if self._hn < _HIST_LEN:
+                self._hn += 1
+        self._hk = k
         return Estimate(t, (p[0], p[1], p[2]), (v[0], v[1], v[2]), q, self._omega, self._acc,
                         True, self._have_gps and t - self._t_gps <= self.dr_timeout
                         and self._ph < self._ph_max)

@@ -11,4 +11,4 @@ EKF_MAG_NOISE: {type: float, default: 0.005, min: 0.0001, max: 0.5, unit: "gauss
 EKF_MAGE_NOISE: {type: float, default: 1e-05, min: 0.0, max: 0.01, unit: "gauss/sqrt(s)", description: "EKF earth magnetic field random walk"}
 EKF_POS_SIG_MAX: {type: float, default: 5.0, min: 0.5, max: 100.0, unit: "m", description: "EKF horizontal position sigma limit for a valid position"}
 EKF_DR_TIMEOUT: {type: float, default: 30.0, min: 0.0, max: 300.0, unit: "s", description: "EKF dead reckoning time limit without GPS"}
-EKF_COV_HZ: {type: float, default: 100.0, min: 10.0, max: 1000.0, unit: "Hz", description: "EKF covariance prediction rate"}
+EKF_COV_HZ: {type: float, default: 50.0, min: 10.0, max: 1000.0, unit: "Hz", description: "EKF covariance prediction rate"}

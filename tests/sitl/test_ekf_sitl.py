@@ -82,8 +82,8 @@ def test_gps_outage_20_s_in_hover_stays_up_and_recovers(sitl_factory):
 
 def test_permanent_gps_outage_lands_instead_of_flying_away(sitl_factory):
     s, g = _hover_with_outage(sitl_factory, [f"gps.mode=lost@{T_OUT:g}"])
-    g.wait(lambda: g.mode() == 9, sim_s=60, what="EKF failsafe LAND")
-    assert any("EKF failsafe" in t for t in g.texts), g.texts
+    g.wait(lambda: g.mode() == 9 and any("EKF failsafe" in t for t in g.texts), sim_s=60,
+           what="EKF failsafe LAND")
     g.wait(lambda: not g.armed(), sim_s=60, what="landed and disarmed")
     s.stop()
     r = _flight_log(s)
