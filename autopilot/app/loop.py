@@ -180,6 +180,7 @@ class Autopilot:
             alloc.observe(frame, armed)
             if alloc.failed != before:
                 self._report_failures(before, alloc.failed)
+                self.commander.detected_actuator_failures = frozenset(alloc.detected_failed)
         if sp.kind == 0:      # IDLE
             out = self.allocator.idle(frame.time_s, armed)
             self.controller.last_thrust_n = 0.0

@@ -138,6 +138,7 @@ class Commander(FullPoseMixin, FailsafeMixin, AutoMixin):
         self._pose_att = None                       # full_pose.PoseAttitude (omnidirectional)
         self._att_rp = (0.0, 0.0)                   # omni roll/pitch reference
         self.actuator_failures: frozenset[int] = frozenset()   # 0-based motors failed (injected)
+        self.detected_actuator_failures: frozenset[int] = frozenset()  # found by the allocator
         self._fs_check_t = 0.0
 
     # ------------------------------------------------------------------ helpers
@@ -427,7 +428,8 @@ class Commander(FullPoseMixin, FailsafeMixin, AutoMixin):
         key = (bool(int(self._opt("FENCE_ENABLE", 0))), bool(self.fs.fence_breach),
                self.frame is not None, self.baro[0] is not None,
                self.last_gps is not None and self.last_gps.fix_type >= 3,
-               bool(self.est_health.get("attitude")), not fails, not self.actuator_failures)
+               bool(self.est_health.get("attitude")), not fails,
+               not (self.actuator_failures or self.detected_actuator_failures))
         sensors = self._health_cache.get(key)
         if sensors is None:
             sensors = self._health_cache[key] = _sensor_health(*key)

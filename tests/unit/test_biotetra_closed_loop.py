@@ -131,3 +131,21 @@ def test_module_failure_detected_and_station_kept(instance):
     assert lp.alloc.failed == frozenset({instance - 1})
     assert max(err) < 0.3
     assert err[-1] < 0.01
+
+
+def test_detected_failure_reaches_the_commander_health():
+    """Full pipeline (OfflineLoop): a motor cut in simbridge without telling the autopilot is
+    detected from the rotor-speed feedback, announced, and clears the motor-outputs health bit."""
+    from autopilot.app.offline import OfflineLoop
+    lp = OfflineLoop(load_airframe("biotetra"), params={"AHRS_EKF_TYPE": 10})
+    c = lp.commander
+    lp.run_for(1.0)
+    assert c.set_mode(4).result == 0 and c.arm().result == 0 and c.takeoff(1.5).result == 0
+    lp.run_for(6.0)
+    assert "MOTOR_OUTPUTS" in c.status().sensors.healthy
+    lp.sim.faults.apply({"motor": {"instance": 4, "mode": "off"}}, lp.sim.time_s)
+    lp.run_for(3.0)
+    assert lp.ap.allocator.failed == frozenset({3})
+    assert any("Motor 4 failed" in text for _, text in c.messages)
+    assert "MOTOR_OUTPUTS" not in c.status().sensors.healthy
+    assert lp.frame.pos_ned_m[2] < -1.0          # still flying (1.5 m above the start)

@@ -102,3 +102,13 @@ def test_attitude_full_turn_about_y_while_holding_position(ctl):
     assert pos_err < 1e-3
     assert att_err < math.radians(0.5)
     assert attitude_error(_q(log[-1][2]), (1, 0, 0, 0))[1] < math.radians(0.1)
+
+
+def test_direct_body_force_bypasses_the_position_loop(ctl):
+    """PX4's thrust_body (Setpoint.force_frd_n): the body force as given, attitude still held."""
+    est = Estimate(0.0, (5, 5, -1), (1, 0, 0), (1, 0, 0, 0), (0, 0, 0))
+    sp = Setpoint(0.0, SetpointKind.POSITION, pos_ned_m=(0, 0, -1), force_frd_n=(1.0, -2.0, -9.0),
+                  q_ned_frd=(1, 0, 0, 0))
+    w = ctl.update(est, sp)
+    assert w.force_frd_n == (1.0, -2.0, -9.0)
+    assert np.allclose(w.torque_frd_nm, 0.0, atol=1e-12)
