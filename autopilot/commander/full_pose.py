@@ -32,6 +32,7 @@ from dataclasses import dataclass, replace
 
 from autopilot.commander import mission_exec as mx
 from autopilot.control.attitude_math import euler_to_quat, quat_to_euler, wrap_pi
+from autopilot.estimation.quat import quat_from_axis_angle, quat_mul
 from autopilot.types import Quat, Setpoint, SetpointKind, Vec3
 from autopilot.vehicle_api import CommandResult, CopterMode, MavResult
 
@@ -67,16 +68,10 @@ def propagate(q: Quat, omega: Vec3 | None, age_s: float) -> Quat:
     latency does not become a lag (as the position passthrough does with p + v dt)."""
     if omega is None or not 0.0 < age_s <= 1.0:
         return q
-    wx, wy, wz = omega
-    n = math.sqrt(wx * wx + wy * wy + wz * wz)
+    n = math.sqrt(omega[0] ** 2 + omega[1] ** 2 + omega[2] ** 2)
     if n < 1e-12:
         return q
-    h = 0.5 * n * age_s
-    s = math.sin(h) / n
-    dw, dx, dy, dz = math.cos(h), wx * s, wy * s, wz * s
-    qw, qx, qy, qz = q
-    return (qw * dw - qx * dx - qy * dy - qz * dz, qw * dx + qx * dw + qy * dz - qz * dy,
-            qw * dy - qx * dz + qy * dw + qz * dx, qw * dz + qx * dy - qy * dx + qz * dw)
+    return quat_mul(q, quat_from_axis_angle(omega, n * age_s))
 
 
 @dataclass(frozen=True, slots=True)

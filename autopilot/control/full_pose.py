@@ -25,8 +25,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.control.attitude_math import euler_to_quat, quat_to_euler
+from autopilot.control.attitude_math import euler_to_quat, quat_to_euler, rotate_frd_to_ned
 from autopilot.control.position import G, body_drag_ned
+from autopilot.estimation.quat import quat_conj, quat_mul, rotate_ned_to_frd
 from autopilot.types import Estimate, Setpoint, SetpointKind, Wrench
 from sitl.airframe import Airframe
 
@@ -50,47 +51,29 @@ def full_pose_config_from_params(p) -> FullPoseGains:
                          k1=p["OMNI_ATT_K1"], k2=p["OMNI_ATT_K2"])
 
 
-def quat_mul(a, b):
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
+def error_quat(q, q_d):
+    """Body-frame error q_e = q_d^* (x) q, the short way round (q_e0 >= 0) (eq. 27)."""
+    e = quat_mul(quat_conj(q_d), q)
+    return e if e[0] >= 0.0 else (-e[0], -e[1], -e[2], -e[3])
 
 
-def quat_conj(q):
-    return (q[0], -q[1], -q[2], -q[3])
-
-
-def rotate(q, v):
-    """R(q) v (FRD -> NED for q_ned_frd)."""
-    w, x, y, z = q
-    vx, vy, vz = v
-    return ((1 - 2 * (y * y + z * z)) * vx + 2 * (x * y - w * z) * vy + 2 * (x * z + w * y) * vz,
-            2 * (x * y + w * z) * vx + (1 - 2 * (x * x + z * z)) * vy + 2 * (y * z - w * x) * vz,
-            2 * (x * z - w * y) * vx + 2 * (y * z + w * x) * vy + (1 - 2 * (x * x + y * y)) * vz)
-
-
-def rotate_inv(q, v):
-    """R(q)^T v (NED -> FRD)."""
-    return rotate(quat_conj(q), v)
+def error_angle(e) -> float:
+    """Rotation angle [rad] of an error quaternion from `error_quat`."""
+    return 2.0 * math.atan2(math.sqrt(e[1] ** 2 + e[2] ** 2 + e[3] ** 2), e[0])
 
 
 def attitude_error(q, q_d) -> tuple[tuple[float, float, float], float]:
-    """Body-frame error q_e = q_d^* (x) q, short way round: (d_eta, angle [rad]) (eq. 27)."""
-    e = quat_mul(quat_conj(q_d), q)
-    if e[0] < 0.0:
-        e = (-e[0], -e[1], -e[2], -e[3])
-    ang = 2.0 * math.atan2(math.sqrt(e[1] ** 2 + e[2] ** 2 + e[3] ** 2), e[0])
-    return (e[1], e[2], e[3]), ang
+    """(d_eta, angle [rad]) of the body-frame error (eq. 27)."""
+    e = error_quat(q, q_d)
+    return (e[1], e[2], e[3]), error_angle(e)
 
 
-def attitude_accel(q, omega, q_d, omega_d, omega_dot_d, k1: float, k2: float):
-    """Eq. (28): y_w = w_d' - K2 (w - w_d) - K1 d_eta, all in the current body frame (w_d given
-    in the desired body frame is rotated into the current one by R(q_e)^T)."""
-    d_eta, _ = attitude_error(q, q_d)
-    e = quat_mul(quat_conj(q_d), q)
-    wd = rotate_inv(e, omega_d)
-    return tuple(omega_dot_d[i] - k2 * (omega[i] - wd[i]) - k1 * d_eta[i] for i in range(3))
+def attitude_accel(e, omega, omega_d, omega_dot_d, k1: float, k2: float):
+    """Eq. (28): y_w = w_d' - K2 (w - w_d) - K1 d_eta with d_eta the vector part of the error
+    quaternion e (`error_quat`), all in the current body frame (w_d given in the desired body
+    frame is rotated into the current one by R(q_e)^T)."""
+    wd = rotate_ned_to_frd(e, omega_d)
+    return tuple(omega_dot_d[i] - k2 * (omega[i] - wd[i]) - k1 * e[i + 1] for i in range(3))
 
 
 def position_accel(pos, vel, p_d, v_d, a_d, g: FullPoseGains, integ, use_pos_xy: bool,
@@ -158,15 +141,16 @@ class FullPoseController:
         if sp.omega_ff_frd_rad_s is not None:
             w_d = sp.omega_ff_frd_rad_s
         else:
-            w_d = rotate_inv(q_d, (0.0, 0.0, sp.yaw_rate_rad_s))
-        y_w = attitude_accel(q, w, q_d, w_d, (0.0, 0.0, 0.0), self.g.k1, self.g.k2)
+            w_d = rotate_ned_to_frd(q_d, (0.0, 0.0, sp.yaw_rate_rad_s))
+        e = error_quat(q, q_d)
+        y_w = attitude_accel(e, w, w_d, (0.0, 0.0, 0.0), self.g.k1, self.g.k2)
         jx, jy, jz = self.inertia
         hx, hy, hz = jx * w[0], jy * w[1], jz * w[2]
         tau = (jx * y_w[0] + (w[1] * hz - w[2] * hy), jy * y_w[1] + (w[2] * hx - w[0] * hz),
                jz * y_w[2] + (w[0] * hy - w[1] * hx))
         self.last_q_target = q_d
         self.last_attitude_target = quat_to_euler(q_d)
-        self.last_att_error_rad = attitude_error(q, q_d)[1]
+        self.last_att_error_rad = error_angle(e)
         # ---- force
         f0 = body_drag_ned(q, est.vel_ned_m_s, self.drag)
         if sp.force_frd_n is not None:
@@ -176,7 +160,7 @@ class FullPoseController:
         elif sp.kind == SetpointKind.ATTITUDE_ALT:
             az = sp.accel_ned_m_s2[2] - self.g.kd * (est.vel_ned_m_s[2] - sp.vel_ned_m_s[2]) \
                 - (self.g.kp * (est.pos_ned_m[2] - sp.pos_ned_m[2]) if sp.use_position_z else 0.0)
-            bz = rotate(q, (0.0, 0.0, 1.0))[2]          # body z's down component (cos tilt)
+            bz = rotate_frd_to_ned(q, (0.0, 0.0, 1.0))[2]   # body z's down component (cos tilt)
             thrust = m * (gz - az) / max(0.3, bz)
             force = (0.0, 0.0, -max(0.0, min(self.max_thrust, thrust)))
         else:
@@ -191,7 +175,7 @@ class FullPoseController:
                                  sp.accel_ned_m_s2, self.g, self.integ, sp.use_position_xy,
                                  sp.use_position_z)
             f_ned = (m * y_p[0] - f0[0], m * y_p[1] - f0[1], m * (y_p[2] - gz) - f0[2])
-            force = rotate_inv(q, f_ned)
+            force = rotate_ned_to_frd(q, f_ned)
         self.last_thrust_n = math.sqrt(force[0] ** 2 + force[1] ** 2 + force[2] ** 2)
         return Wrench(t, force, tau)
 

@@ -1,6 +1,7 @@
 """Small float-only quaternion helpers (w, x, y, z; q_ned_frd rotates FRD vectors into NED).
 
-Used for initialisation, tests and diagnostics; the estimator's per-frame path inlines its math.
+Used for initialisation, tests, diagnostics and the full-pose control and commander; the
+estimator's per-frame path inlines its math.
 Euler conversions live in `autopilot.control.attitude_math` (quat_to_euler, euler_to_quat).
 """
 from __future__ import annotations
