@@ -46,7 +46,7 @@ from autopilot.allocation.base import Allocator
 from autopilot.types import ActuatorCommand, Estimate, SensorFrame, Wrench
 from sitl.airframe import Airframe
 from sitl.jsonlink import throttle_to_pwm
-from sitl.tilt_modules import angle_to_pwm, tilt_modules_of
+from sitl.tilt_modules import angle_to_pwm, tilt_direction, tilt_modules_of
 
 TWO_PI = 2.0 * math.pi
 RATE_FILTER_S = 0.02      # low-pass on the allocated angle rates used for the servo lead
@@ -103,7 +103,6 @@ class TiltAllocator(Allocator):
         self.beta_meas: list[float] | None = None
         self.rotor_meas: tuple[float, ...] = ()
         self.last_w_cmd = [0.0] * self.n
-        self.last_u = np.zeros(3 * self.n)
         self.last_f = [0.0] * self.n
         self._level_angles = self._angles_for_direction(np.array([0.0, 0.0, -1.0]))
 
@@ -269,7 +268,6 @@ class TiltAllocator(Allocator):
         if not armed:
             return self.idle(wrench.time_s, armed)
         u, k_f, k_t = self.solve(wrench.force_frd_n + wrench.torque_frd_nm)
-        self.last_u = u
         ul = u.tolist()
         self._clamped = False
         failed = self.failed
@@ -355,8 +353,5 @@ class TiltAllocator(Allocator):
     # ---------------------------------------------------------------- checks (tests, logs)
     def forward(self, f, alpha, beta) -> np.ndarray:
         """Body wrench of module thrusts f at tilt (alpha, beta) through the full A (eq. 18)."""
-        u = np.concatenate([f[i] * np.array([math.cos(alpha[i]) * math.sin(beta[i]),
-                                             math.sin(alpha[i]),
-                                             math.cos(alpha[i]) * math.cos(beta[i])])
-                            for i in range(self.n)])
+        u = np.concatenate([f[i] * tilt_direction(alpha[i], beta[i]) for i in range(self.n)])
         return self.A @ u
