@@ -12,6 +12,8 @@ import math
 
 from takeoff_land import Fail, Vehicle, mavutil
 
+from autopilot.estimation.quat import quat_angle_between as quat_angle, quat_mul
+
 MAV = mavutil.mavlink
 # SET_POSITION_TARGET_LOCAL_NED: position + velocity + acceleration, yaw and yaw rate ignored
 MASK_PVA = 0b110000000000
@@ -117,19 +119,6 @@ def connect(args, name: str) -> OmniVehicle | None:
         print("FAIL: no heartbeat")
         return None
     return v
-
-
-def quat_mul(a, b):
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
-
-
-def quat_angle(a, b) -> float:
-    """Angle [rad] of the rotation between attitudes a and b (short way)."""
-    d = abs(sum(x * y for x, y in zip(a, b)))
-    return 2.0 * math.acos(min(1.0, d))
 
 
 def plt_or_none():
