@@ -89,6 +89,8 @@ class Commander(FullPoseMixin, FailsafeMixin, AutoMixin):
         self.landed_state = LandedState.ON_GROUND
         self.home: GeoOrigin | None = None
         self.home_ned: Vec3 = (0.0, 0.0, 0.0)
+        self.home_locked = False          # set by DO_SET_HOME: arming keeps it (ArduPilot's lock)
+        self._home_sigma_h = math.inf     # estimator's horizontal 1-sigma when home was taken
         self.shaper = TargetShaper()
         self.land_detector = LandDetector()
         self.time_s = 0.0
@@ -200,7 +202,8 @@ class Commander(FullPoseMixin, FailsafeMixin, AutoMixin):
         self._yaw_sp = self._yaw()
         self._hold_z = self._pos()[2]
         self._takeoff_alt_ned = None
-        self._set_home_here()                    # ... and again on arming
+        if not self.home_locked:
+            self._set_home_here()                # ... and again on arming, unless a GCS set it
         self.say(6, "Arming motors")
         return CommandResult.ok()
 
@@ -371,6 +374,7 @@ class Commander(FullPoseMixin, FailsafeMixin, AutoMixin):
             if self.est is None:
                 return CommandResult(MavResult.FAILED, "Home: no position yet")
             self._set_home_here()
+            self.home_locked = True
             return CommandResult.ok()
         if not (_finite(home.lat_deg, home.lon_deg, home.alt_amsl_m) and abs(home.lat_deg) <= 90
                 and abs(home.lon_deg) <= 180 and -500 < home.alt_amsl_m < 10000):
@@ -379,7 +383,35 @@ class Commander(FullPoseMixin, FailsafeMixin, AutoMixin):
         if math.hypot(ned[0], ned[1]) > 50_000:
             return CommandResult(MavResult.DENIED, "Home: too far from origin")
         self.home, self.home_ned = home, ned
+        self.home_locked = True
         return CommandResult.ok()
+
+    def _update_home_disarmed(self) -> None:
+        """Home at the first trusted position, then, while disarmed, taken again each time the
+        estimator's horizontal 1-sigma has shrunk by a fifth since. A filter's first trusted
+        fix is still rough (EKF on 0.3 m GPS: sigma 0.63 m and 0.4 m off at 0.3 s), so a home
+        taken once would stay that far from where the vehicle stands. Refinement stops by
+        itself within seconds, once sigma stops shrinking (EKF: 0.09 m). Home is pushed to the
+        links on every change (gcs.py), as ArduPilot does. Estimators without covariance
+        (truth, complementary) keep the first home."""
+        if self.home is None:
+            self._set_home_here()
+            self._home_sigma_h = self._sigma_h()
+            return
+        if self._home_sigma_h == math.inf:
+            return
+        s = self._sigma_h()
+        if s < 0.8 * self._home_sigma_h:
+            self._set_home_here()
+            self._home_sigma_h = s
+
+    def _sigma_h(self) -> float:
+        rep = self.estimator_report()
+        sig = rep.get("sigma") if rep else None
+        if not sig or not sig.get("pos"):
+            return math.inf
+        sn, se = sig["pos"][0], sig["pos"][1]
+        return math.hypot(sn, se) if math.isfinite(sn) and math.isfinite(se) else math.inf
 
     def _set_home_here(self) -> None:
         p = self._pos()
@@ -478,8 +510,9 @@ class Commander(FullPoseMixin, FailsafeMixin, AutoMixin):
         self._consumed_mah += frame.battery_current_a * dt / 3.6
         weight = self.af.mass_kg * G
         self._thrust_frac = thrust_n / weight if weight > 0 else 0.0
-        if self.home is None and est_health.get("position") and est.valid_position:
-            self._set_home_here()          # ArduPilot: home at the first position fix ...
+        if (not self.armed and not self.home_locked and est_health.get("position")
+                and est.valid_position):
+            self._update_home_disarmed()   # ArduPilot: home at the first position fix ...
         if self.time_s - self._fs_check_t >= 0.1:         # failsafes and fence at 10 Hz
             self._fs_check_t = self.time_s
             self._check_failsafes()

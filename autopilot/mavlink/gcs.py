@@ -53,6 +53,7 @@ class GcsService:
         self.params = ParamService(params, self)
         self.status = None
         self._hb_state = None
+        self._home_sent = None           # the home last pushed (ArduPilot sends MSG_HOME on set)
         self._texts: list = []          # (message, link or None = all)
         self._text_id = 0
         self.errors = 0
@@ -151,6 +152,14 @@ class GcsService:
                 ln.streams.force_heartbeat()
                 if mode_changed and ln.has_peer:
                     ln.send(BUILDERS[M.MAVLINK_MSG_ID_CURRENT_MODE](status, self.ident))
+        home = getattr(status, "home", None)
+        if home is not self._home_sent:
+            self._home_sent = home
+            if home is not None:
+                msg = BUILDERS[M.MAVLINK_MSG_ID_HOME_POSITION](status, self.ident)
+                for ln in self.links:
+                    if ln.has_peer:
+                        ln.send(msg)
         t = status.time_s
         built: dict | None = None
         for ln in self.links:

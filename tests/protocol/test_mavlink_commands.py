@@ -8,7 +8,7 @@ from pymavlink import mavutil
 
 from autopilot.vehicle_api import CommandResult, MavResult
 from gcs_harness import SYSID, recv
-from sitl.geo import DEFAULT_HOME
+from sitl.geo import DEFAULT_HOME, GeoOrigin
 
 M = mavutil.mavlink
 NAN = float("nan")
@@ -214,3 +214,15 @@ def test_ack_only_for_our_target(client, harness):
     client.mav.command_long_send(SYSID, 154, M.MAV_CMD_NAV_LAND, 0, 0, 0, 0, 0, 0, 0, 0)
     assert ack_for(client, M.MAV_CMD_NAV_LAND, timeout=0.5) is None
     assert harness.vehicle.called("land") == []
+
+
+def test_home_change_is_pushed_at_once(client, harness):
+    """ArduPilot sends HOME_POSITION whenever home is set; the 0.5 Hz stream alone would leave
+    a station with the old home for up to 2 s (streams are in sim time: longer at speed-up 1)."""
+    client.mav.command_long_send(SYSID, 1, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                                 M.MAVLINK_MSG_ID_HOME_POSITION, -1, 0, 0, 0, 0, 0)
+    assert ack_for(client, M.MAV_CMD_SET_MESSAGE_INTERVAL).result == M.MAV_RESULT_ACCEPTED
+    time.sleep(0.1)
+    harness.vehicle.home = GeoOrigin(-35.0, 149.0, 600.0)
+    hp = recv(client, "HOME_POSITION", timeout=1.0)
+    assert hp is not None and abs(hp.latitude + 35.0 * 1e7) < 2 and abs(hp.altitude - 600000) < 2
