@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Protocol
 
-from autopilot.types import Estimate, GpsSample, LandedState, Vec3
+from autopilot.types import Estimate, GpsSample, LandedState, Setpoint, Vec3
 from sitl.geo import GeoOrigin
 
 
@@ -91,6 +91,10 @@ class VehicleStatus:
     mission_seq: int = 0                # current mission item (MISSION_CURRENT.seq)
     mission_state: int = 1              # MISSION_STATE: 1 NO_MISSION 2 NOT_STARTED 3 ACTIVE 4 PAUSED 5 COMPLETE
     fence_breached: int = 0             # FENCE_BREACH bitmask-ish: 0 none
+    setpoint: Setpoint | None = None    # what the controller tracks (armed only)
+    # (q_ned_frd, body-rate feed-forward FRD rad/s, thrust 0..1 of max): the controller's
+    # attitude target (armed only), for ATTITUDE_TARGET
+    attitude_target: tuple | None = None
     extra: dict = field(default_factory=dict)
 
 

@@ -25,6 +25,8 @@ from autopilot.allocation.tilt_allocator import TiltAllocator
 from autopilot.app.physics_link import PhysicsLink, PhysicsLinkTimeout
 from autopilot.app.sensor_frame import StateLineError, parse_state
 from autopilot.commander.commander import Commander
+from autopilot.commander.full_pose import body_rates_from_euler
+from autopilot.control.attitude_math import euler_to_quat
 from autopilot.control.full_pose import FullPoseController, full_pose_config_from_params
 from autopilot.control.os4_controller import Os4Controller, os4_config_from_params
 from autopilot.estimation.truth import TruthEstimator
@@ -86,6 +88,7 @@ class Autopilot:
         self.commander = Commander(airframe, self.params, origin, self.estimator.name,
                                    missions=self.missions)
         self.commander.estimator_report = self._estimator_report
+        self.commander.attitude_target = self._attitude_target
         self._report_cache = (-1.0, None)
         self.params.on_change(self._param_changed)
         from autopilot.logs import open_logs
@@ -155,6 +158,20 @@ class Autopilot:
             rep_ = self.estimator.report()
             self._report_cache = (now, rep_)
         return rep_
+
+    def _attitude_target(self):
+        """(q_ned_frd, body-rate feed-forward, thrust 0..1 of max) the controller is tracking,
+        for ATTITUDE_TARGET; built on demand (telemetry rate), not per step."""
+        ctl, sp = self.controller, self.commander._last_sp
+        q = getattr(ctl, "last_q_target", None)
+        if q is None:
+            q = euler_to_quat(*ctl.last_attitude_target)
+        w = sp.omega_ff_frd_rad_s if sp is not None else None
+        if w is None:
+            r, p, _ = ctl.last_attitude_target
+            w = body_rates_from_euler(r, p, 0.0, 0.0, sp.yaw_rate_rad_s if sp else 0.0)
+        tmax = self.af.max_thrust_n()
+        return q, tuple(w), (ctl.last_thrust_n / tmax if tmax > 0 else 0.0)
 
     # ---------------------------------------------------------------- one step
     def step(self, frame: SensorFrame) -> ActuatorCommand:

@@ -130,6 +130,7 @@ class Commander(FullPoseMixin, FailsafeMixin, AutoMixin):
         self._health_cache: dict[tuple, SensorHealth] = {}
         self.reboot_requested = False
         self.estimator_report = lambda: None        # set by the loop: Estimator.report
+        self.attitude_target = lambda: None         # set by the loop: the controller's target
         self.physics_control = None                  # set by the loop: PhysicsLink.send_control
         self._ekf_fs = False                         # EKF failsafe latched
         self._pos_lost_since: float | None = None
@@ -492,6 +493,8 @@ class Commander(FullPoseMixin, FailsafeMixin, AutoMixin):
             mission_seq=min(self.mission.seq, max(0, len(self.mission.items) - 1)),
             mission_state=self.mission.state,
             fence_breached=self.fs.fence_breach,
+            setpoint=self._last_sp if self.armed else None,
+            attitude_target=self.attitude_target() if self.armed else None,
             extra={"span_v": span, "ekf": self.estimator_report()})
 
     # ------------------------------------------------------------------ per step

@@ -156,10 +156,12 @@ class GcsService:
         if home is not self._home_sent:
             self._home_sent = home
             if home is not None:
-                msg = BUILDERS[M.MAVLINK_MSG_ID_HOME_POSITION](status, self.ident)
+                msgs = (BUILDERS[M.MAVLINK_MSG_ID_HOME_POSITION](status, self.ident),
+                        BUILDERS[M.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN](status, self.ident))
                 for ln in self.links:
                     if ln.has_peer:
-                        ln.send(msg)
+                        for msg in msgs:
+                            ln.send(msg)
         t = status.time_s
         built: dict | None = None
         for ln in self.links:

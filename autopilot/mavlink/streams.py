@@ -35,6 +35,8 @@ DEFAULT_RATES_HZ: dict[int, float] = {
     M.MAVLINK_MSG_ID_SCALED_PRESSURE: 1.0,
     M.MAVLINK_MSG_ID_CURRENT_MODE: 0.5,       # and on every mode change
     M.MAVLINK_MSG_ID_EKF_STATUS_REPORT: 1.0,
+    M.MAVLINK_MSG_ID_ATTITUDE_TARGET: 2.0,            # PX4's rates; armed only
+    M.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: 1.5,
 }
 
 # ArduPilot's REQUEST_DATA_STREAM groups, restricted to what we can build (MAVLINK_COMPAT §4.3).

@@ -15,6 +15,7 @@ from autopilot.control.attitude_math import quat_to_euler
 from autopilot.mavlink import standard_modes
 
 from autopilot.mavlink.dialect import mavlink as M
+from autopilot.types import SetpointKind
 from sitl.geo import ned_to_geodetic
 
 ARDUCOPTER_VERSION = (4, 5, 0)
@@ -229,6 +230,54 @@ def home_position(status, ident: Identity):
         0.0, 0.0, 0.0, _clamp_int(status.time_s * 1e6, 0, 2 ** 63 - 1))
 
 
+def gps_global_origin(status, ident: Identity):
+    """The EKF origin: LOCAL_POSITION_NED (0, 0, 0)."""
+    o = status.origin
+    I32 = 2 ** 31 - 1
+    return M.MAVLink_gps_global_origin_message(
+        _clamp_int(o.lat_deg * 1e7, -900000000, 900000000, 0),
+        _clamp_int(o.lon_deg * 1e7, -1800000000, 1800000000, 0),
+        _clamp_int(o.alt_amsl_m * 1000.0, -I32, I32, 0), _clamp_int(status.time_s * 1e6, 0, 2 ** 63 - 1))
+
+
+# -- targets the controllers track (armed only) -----------------------------------------------
+# POSITION_TARGET_TYPEMASK bits: 1..4 x y z, 8..32 vx vy vz, 64..256 ax ay az, 1024 yaw, 2048 yaw rate
+_IGNORE_POS, _IGNORE_VEL, _IGNORE_ACC = 0b111, 0b111000, 0b111000000
+_IGNORE_YAW, _IGNORE_YAW_RATE = 1024, 2048
+
+
+def position_target_local_ned(status, ident: Identity):
+    """The setpoint the position loop tracks (what PX4 streams in offboard): position, velocity and
+    acceleration feed-forward, yaw and yaw rate, in MAV_FRAME_LOCAL_NED. Nothing when disarmed or
+    when no position loop runs (STABILIZE); ALT_HOLD reports its climb rate as vz only."""
+    sp = status.setpoint
+    if sp is None or sp.kind in (SetpointKind.IDLE, SetpointKind.ATTITUDE):
+        return None
+    p, v, a = sp.pos_ned_m, sp.vel_ned_m_s, sp.accel_ned_m_s2
+    if sp.kind == SetpointKind.ATTITUDE_ALT:               # climb rate only
+        mask = _IGNORE_POS | 0b11000 | _IGNORE_ACC | _IGNORE_YAW_RATE
+        v = (0.0, 0.0, -sp.climb_rate_m_s)
+    else:
+        mask = _IGNORE_YAW_RATE if sp.yaw_rate_rad_s == 0.0 else 0
+        if not (sp.use_position_xy or sp.use_position_z):
+            mask |= _IGNORE_POS
+    return M.MAVLink_position_target_local_ned_message(
+        _ms(status.time_s), M.MAV_FRAME_LOCAL_NED, mask, p[0], p[1], p[2], v[0], v[1], v[2],
+        a[0], a[1], a[2], sp.yaw_rad, sp.yaw_rate_rad_s)
+
+
+def attitude_target(status, ident: Identity):
+    """The attitude the controller tracks (from the position loop, the sticks or an offboard
+    SET_ATTITUDE_TARGET), its body-rate feed-forward and the collective thrust as a fraction of
+    the airframe's maximum. Nothing when disarmed."""
+    at = status.attitude_target
+    if at is None:
+        return None
+    q, w, thrust = at
+    return M.MAVLink_attitude_target_message(_ms(status.time_s), 0, q, w[0], w[1], w[2],
+                                             max(0.0, min(1.0, thrust)))
+
+
 # -- power, time, sensors, outputs ------------------------------------------------------------
 def battery_status(status, ident: Identity):
     volts = [65535] * 10
@@ -356,6 +405,9 @@ BUILDERS = {
     M.MAVLINK_MSG_ID_GPS_RAW_INT: gps_raw_int,
     M.MAVLINK_MSG_ID_VFR_HUD: vfr_hud,
     M.MAVLINK_MSG_ID_HOME_POSITION: home_position,
+    M.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: gps_global_origin,
+    M.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: position_target_local_ned,
+    M.MAVLINK_MSG_ID_ATTITUDE_TARGET: attitude_target,
     M.MAVLINK_MSG_ID_BATTERY_STATUS: battery_status,
     M.MAVLINK_MSG_ID_SYSTEM_TIME: system_time,
     M.MAVLINK_MSG_ID_SCALED_PRESSURE: scaled_pressure,

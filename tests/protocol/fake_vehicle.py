@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 import time
 
-from autopilot.types import Estimate, GpsSample, LandedState
+from autopilot.types import Estimate, GpsSample, LandedState, Setpoint, SetpointKind
 from autopilot.vehicle_api import CommandResult, CopterMode, MavResult, SensorHealth, VehicleStatus
 from sitl.geo import DEFAULT_HOME, GeoOrigin
 
@@ -51,7 +51,10 @@ class FakeVehicle:
             battery_current_a=12.5, battery_remaining_pct=87, battery_consumed_mah=120.0,
             throttle_pct=40, rotor_speed_rad_s=(500.0,) * 4, pwm_us=(1500.0,) * 4,
             sensors=SensorHealth(SENSORS, SENSORS, SENSORS),
-            prearm_ok=not self.prearm_failures, prearm_failures=self.prearm_failures)
+            prearm_ok=not self.prearm_failures, prearm_failures=self.prearm_failures,
+            # the tracked targets (armed-only on the real vehicle; always here, for the builders)
+            setpoint=Setpoint(t, SetpointKind.POSITION, pos_ned_m=self.pos, yaw_rad=self.yaw),
+            attitude_target=(est.q_ned_frd, (0.0, 0.0, 0.0), 0.5))
 
     # -- VehicleApi ------------------------------------------------------------------------------
     def arm(self, force: bool = False) -> CommandResult:

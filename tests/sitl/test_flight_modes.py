@@ -51,6 +51,12 @@ def test_guided_takeoff_goto_global_and_land(sitl_factory):
             lat, lon, 8.0, 0, 0, 0, 0, 0, 0, 0, 0)
     g.wait(lambda: abs(g.pos()[1] - 20.0) < 0.5 and abs(g.pos()[0]) < 0.5, sim_s=30,
            what="20 m east")
+    # the tracked targets come back (PX4-style default streams, armed only)
+    g.wait(lambda: "POSITION_TARGET_LOCAL_NED" in g.last and "ATTITUDE_TARGET" in g.last,
+           sim_s=3, what="target telemetry")
+    pt, at = g.last["POSITION_TARGET_LOCAL_NED"], g.last["ATTITUDE_TARGET"]
+    assert abs(pt.y - g.pos()[1]) < 1.0 and not pt.type_mask & 0b111
+    assert 0.2 < at.thrust < 0.8                                # hover, as a fraction of max
     # SET_POSITION_TARGET_LOCAL_NED velocity: 2 m/s north for a while
     for _ in range(10):
         g.m.mav.set_position_target_local_ned_send(0, g.m.target_system, 1, M.MAV_FRAME_LOCAL_NED,
