@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import IntEnum
-from typing import Protocol
+from typing import Callable, Protocol
 
 from autopilot.types import Estimate, GpsSample, LandedState, Setpoint, Vec3
 from sitl.geo import GeoOrigin
@@ -92,9 +92,10 @@ class VehicleStatus:
     mission_state: int = 1              # MISSION_STATE: 1 NO_MISSION 2 NOT_STARTED 3 ACTIVE 4 PAUSED 5 COMPLETE
     fence_breached: int = 0             # FENCE_BREACH bitmask-ish: 0 none
     setpoint: Setpoint | None = None    # what the controller tracks (armed only)
-    # (q_ned_frd, body-rate feed-forward FRD rad/s, thrust 0..1 of max): the controller's
-    # attitude target (armed only), for ATTITUDE_TARGET
-    attitude_target: tuple | None = None
+    # armed only: () -> (q_ned_frd, body-rate feed-forward FRD rad/s, thrust 0..1 of max), the
+    # controller's attitude target; a callable, evaluated only when ATTITUDE_TARGET is built
+    # (status() is built every service call, the message at 2 Hz)
+    attitude_target: Callable[[], tuple] | None = None
     extra: dict = field(default_factory=dict)
 
 

@@ -131,6 +131,7 @@ class Commander(FullPoseMixin, FailsafeMixin, AutoMixin):
         self.reboot_requested = False
         self.estimator_report = lambda: None        # set by the loop: Estimator.report
         self.attitude_target = lambda: None         # set by the loop: the controller's target
+        # (q_ned_frd, body-rate feed-forward, thrust 0..1), read lazily by telemetry
         self.physics_control = None                  # set by the loop: PhysicsLink.send_control
         self._ekf_fs = False                         # EKF failsafe latched
         self._pos_lost_since: float | None = None
@@ -494,7 +495,7 @@ class Commander(FullPoseMixin, FailsafeMixin, AutoMixin):
             mission_state=self.mission.state,
             fence_breached=self.fs.fence_breach,
             setpoint=self._last_sp if self.armed else None,
-            attitude_target=self.attitude_target() if self.armed else None,
+            attitude_target=self.attitude_target if self.armed else None,
             extra={"span_v": span, "ekf": self.estimator_report()})
 
     # ------------------------------------------------------------------ per step

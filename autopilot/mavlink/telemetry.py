@@ -270,7 +270,7 @@ def attitude_target(status, ident: Identity):
     """The attitude the controller tracks (from the position loop, the sticks or an offboard
     SET_ATTITUDE_TARGET), its body-rate feed-forward and the collective thrust as a fraction of
     the airframe's maximum. Nothing when disarmed."""
-    at = status.attitude_target
+    at = status.attitude_target() if status.attitude_target is not None else None
     if at is None:
         return None
     q, w, thrust = at

@@ -54,7 +54,7 @@ class FakeVehicle:
             prearm_ok=not self.prearm_failures, prearm_failures=self.prearm_failures,
             # the tracked targets (armed-only on the real vehicle; always here, for the builders)
             setpoint=Setpoint(t, SetpointKind.POSITION, pos_ned_m=self.pos, yaw_rad=self.yaw),
-            attitude_target=(est.q_ned_frd, (0.0, 0.0, 0.0), 0.5))
+            attitude_target=lambda: (est.q_ned_frd, (0.0, 0.0, 0.0), 0.5))
 
     # -- VehicleApi ------------------------------------------------------------------------------
     def arm(self, force: bool = False) -> CommandResult:
