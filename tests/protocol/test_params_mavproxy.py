@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from autopilot.params.store import ParamStore, load_schema
+from tests.sitl.conftest import next_instance
 
 ROOT = Path(__file__).resolve().parents[2]
 MAVPROXY = shutil.which("mavproxy.py") or str(Path(sys.executable).with_name("mavproxy.py"))
@@ -45,7 +46,7 @@ def test_mavproxy_receives_all_parameters_by_ftp(tmp_path):
     port = _free_udp_port()
     n = len(ParamStore(load_schema()))
     sitl = subprocess.Popen([sys.executable, "-m", "sitl.launcher", "--speedup", "1",
-                             "--instance", "43", "--mavlink", f"udpout:127.0.0.1:{port}",
+                             "--instance", str(next_instance()), "--mavlink", f"udpout:127.0.0.1:{port}",
                              "--state-dir", str(tmp_path / "state")],
                             cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)

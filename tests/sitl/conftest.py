@@ -20,6 +20,20 @@ REPO = Path(__file__).resolve().parents[2]
 _instances = itertools.count(11 + (os.getpid() % 40))
 
 
+def next_instance() -> int:
+    """The next `--instance` number whose physics port (9002 + 10 N) is free now: a sitl left
+    over from an interrupted run, or one started with a fixed --instance, would otherwise make
+    simbridge exit at once ("cannot bind")."""
+    while True:
+        n = next(_instances)
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            try:
+                s.bind(("127.0.0.1", 9002 + 10 * n))
+            except OSError:
+                continue
+        return n
+
+
 def free_udp_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
@@ -30,7 +44,7 @@ class Sitl:
     """A running `sitl` process; stop() sends SIGTERM and returns the exit code."""
 
     def __init__(self, tmp: Path, speedup: float = 0, extra=(), airframe: str = "os4"):
-        self.instance = next(_instances)
+        self.instance = next_instance()
         self.gcs_port = free_udp_port()
         self.state_dir = tmp / f"state-{self.instance}"
         cmd = [sys.executable, "-m", "sitl.launcher", "--airframe", airframe,
