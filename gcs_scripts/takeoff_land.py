@@ -5,7 +5,8 @@
     python gcs_scripts/takeoff_land.py       # listens on udpin:127.0.0.1:14550
 
 Steps: wait for the vehicle and its pre-arm checks, GUIDED, arm, NAV_TAKEOFF to --alt, hold for
---hold seconds of simulated time (measuring the position error), fly --distance metres north
+--hold seconds of simulated time (measuring the position error from the take-off point the
+vehicle reports in POSITION_TARGET_LOCAL_NED, --alt above it), fly --distance metres north
 (SET_POSITION_TARGET_LOCAL_NED), land (NAV_LAND) and wait for the auto-disarm. Prints what it
 measured; exits 0 when every step worked and the hover error stayed within --tolerance.
 Times are simulated time (from the vehicle's time_boot_ms), so it behaves the same at any
@@ -34,6 +35,7 @@ class Vehicle:
         self.m = mavutil.mavlink_connection(url, source_system=254, source_component=190)
         self.wall_timeout = wall_timeout
         self.pos = None            # (n, e, d)
+        self.pos_target = None     # (t_sim, n, e, d): the vehicle's POSITION_TARGET_LOCAL_NED
         self.vel = None
         self.t_boot = 0.0          # sim seconds
         self.armed = False
@@ -60,6 +62,8 @@ class Vehicle:
             self.pos = (msg.x, msg.y, msg.z)
             self.track.append((msg.time_boot_ms / 1000.0, msg.x, msg.y, msg.z))
             self.vel = (msg.vx, msg.vy, msg.vz)
+        elif t == "POSITION_TARGET_LOCAL_NED" and not msg.type_mask & 0b111:
+            self.pos_target = (msg.time_boot_ms / 1000.0, msg.x, msg.y, msg.z)
         elif t == "SYS_STATUS":
             self.prearm_ok = bool(msg.onboard_control_sensors_health & PREARM_BIT)
         elif t == "EXTENDED_SYS_STATE":
@@ -136,6 +140,9 @@ def main(argv=None) -> int:
     ap.add_argument("--plot", default=None, metavar="PNG", help="save altitude/north-position plot")
     ap.add_argument("--estimator", choices=("vehicle", "truth", "ekf", "complementary"),
                     default="vehicle", help="set AHRS_EKF_TYPE before arming (default: leave it)")
+    ap.add_argument("--no-target", dest="use_target", action="store_false",
+                    help="take the take-off point from the last LOCAL_POSITION_NED before "
+                         "NAV_TAKEOFF, not from the vehicle's POSITION_TARGET_LOCAL_NED")
     args = ap.parse_args(argv)
     v = Vehicle(args.connect, args.wall_timeout)
     print(f"takeoff_land: waiting for a vehicle on {args.connect}")
@@ -163,11 +170,23 @@ def main(argv=None) -> int:
         v.wait("pre-arm checks", lambda: v.prearm_ok and v.pos is not None, 120)
         v.m.set_mode("GUIDED")
         v.wait("GUIDED mode", lambda: v.mode == 4, 10)
-        home = v.pos
         v.command(mavutil.mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
         v.wait("armed", lambda: v.armed, 5)
         t_arm = v.t_boot
+        v.pump()
+        home = v.pos
+        t_cmd = v.t_boot
         v.command(mavutil.mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, 0, 0, args.alt)
+        # the take-off point: NAV_TAKEOFF climbs from the vehicle's estimate at the command,
+        # which early after boot (EKF still converging) can be a decimetre from the last
+        # LOCAL_POSITION_NED we saw; the vehicle reports it in POSITION_TARGET_LOCAL_NED
+        if args.use_target:
+            while v.t_boot - t_cmd < 2.0 and (v.pos_target is None or v.pos_target[0] < t_cmd):
+                v.pump()
+            if v.pos_target is not None and v.pos_target[0] >= t_cmd:
+                home = (v.pos_target[1], v.pos_target[2], home[2])
+            else:
+                print("  (no POSITION_TARGET_LOCAL_NED: take-off point from LOCAL_POSITION_NED)")
         target = (home[0], home[1], home[2] - args.alt)
         v.wait("take-off altitude", lambda: abs(v.pos[2] - target[2]) < 0.1
                and abs(v.vel[2]) < 0.1, 60)
