@@ -187,7 +187,7 @@ class AutoMixin:
             r.speed = None
         if r.home_request is not None:
             req, r.home_request = r.home_request, None
-            self.set_home(None if req == "here" else req)
+            self.set_home(None if req == "here" else req, lock=False)   # a mission's: unlocked
         if r.yaw_cmd is not None:
             yaw, rel, direction = r.yaw_cmd
             r.yaw_cmd = None

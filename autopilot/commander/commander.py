@@ -371,12 +371,14 @@ class Commander(FullPoseMixin, FailsafeMixin, AutoMixin):
         self._sticks = (c(x, -1, 1), c(y, -1, 1), c(z, 0, 1), c(r, -1, 1))
         self._sticks_wall = self.wall()
 
-    def set_home(self, home: GeoOrigin | None) -> CommandResult:
+    def set_home(self, home: GeoOrigin | None, lock: bool = True) -> CommandResult:
+        """DO_SET_HOME. A ground station's home is locked (arming keeps it); a mission item's
+        is not (ArduCopter: set_home(loc, lock) with lock only for the command)."""
         if home is None:
             if self.est is None:
                 return CommandResult(MavResult.FAILED, "Home: no position yet")
             self._set_home_here()
-            self.home_locked = True
+            self.home_locked = self.home_locked or lock
             return CommandResult.ok()
         if not (_finite(home.lat_deg, home.lon_deg, home.alt_amsl_m) and abs(home.lat_deg) <= 90
                 and abs(home.lon_deg) <= 180 and -500 < home.alt_amsl_m < 10000):
@@ -385,7 +387,7 @@ class Commander(FullPoseMixin, FailsafeMixin, AutoMixin):
         if math.hypot(ned[0], ned[1]) > 50_000:
             return CommandResult(MavResult.DENIED, "Home: too far from origin")
         self.home, self.home_ned = home, ned
-        self.home_locked = True
+        self.home_locked = self.home_locked or lock
         return CommandResult.ok()
 
     def _update_home_disarmed(self) -> None:

@@ -64,3 +64,14 @@ def test_home_follows_arming_when_not_set_by_a_station():
     assert c.arm().result == MavResult.ACCEPTED
     assert c.home is not before                               # ArduPilot: home on arming
     assert c.home_ned == pytest.approx(c._pos())
+
+
+def test_mission_home_is_not_locked():
+    L = OfflineLoop(load_airframe("os4"))
+    L.run_for(3.0)
+    c = L.commander
+    far = GeoOrigin(*ned_to_geodetic(c.origin, 30.0, -20.0, 0.0))
+    assert c.set_home(far, lock=False).result == MavResult.ACCEPTED    # as AUTO's DO_SET_HOME
+    assert c.home is far and not c.home_locked
+    assert c.arm().result == MavResult.ACCEPTED
+    assert c.home is not far and c.home_ned == pytest.approx(c._pos())
