@@ -241,9 +241,9 @@ def gps_global_origin(status, ident: Identity):
 
 
 # -- targets the controllers track (armed only) -----------------------------------------------
-# POSITION_TARGET_TYPEMASK bits: 1..4 x y z, 8..32 vx vy vz, 64..256 ax ay az, 1024 yaw, 2048 yaw rate
-_IGNORE_POS, _IGNORE_VEL, _IGNORE_ACC = 0b111, 0b111000, 0b111000000
-_IGNORE_YAW, _IGNORE_YAW_RATE = 1024, 2048
+# POSITION_TARGET_TYPEMASK bits: 1, 2, 4 x y z; 8, 16, 32 vx vy vz; 64..256 ax ay az; 2048 yaw rate
+_IGNORE_XY, _IGNORE_Z, _IGNORE_VXY, _IGNORE_ACC = 0b011, 0b100, 0b011000, 0b111000000
+_IGNORE_YAW_RATE = 2048
 
 
 def position_target_local_ned(status, ident: Identity):
@@ -255,12 +255,14 @@ def position_target_local_ned(status, ident: Identity):
         return None
     p, v, a = sp.pos_ned_m, sp.vel_ned_m_s, sp.accel_ned_m_s2
     if sp.kind == SetpointKind.ATTITUDE_ALT:               # climb rate only
-        mask = _IGNORE_POS | 0b11000 | _IGNORE_ACC | _IGNORE_YAW_RATE
+        mask = _IGNORE_XY | _IGNORE_Z | _IGNORE_VXY | _IGNORE_ACC | _IGNORE_YAW_RATE
         v = (0.0, 0.0, -sp.climb_rate_m_s)
     else:
         mask = _IGNORE_YAW_RATE if sp.yaw_rate_rad_s == 0.0 else 0
-        if not (sp.use_position_xy or sp.use_position_z):
-            mask |= _IGNORE_POS
+        if not sp.use_position_xy:                         # a velocity command in xy
+            mask |= _IGNORE_XY
+        if not sp.use_position_z:
+            mask |= _IGNORE_Z
     return M.MAVLink_position_target_local_ned_message(
         _ms(status.time_s), M.MAV_FRAME_LOCAL_NED, mask, p[0], p[1], p[2], v[0], v[1], v[2],
         a[0], a[1], a[2], sp.yaw_rad, sp.yaw_rate_rad_s)

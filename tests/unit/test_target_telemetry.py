@@ -89,3 +89,16 @@ def test_omnidirectional_attitude_target_is_reported():
     assert qdist(L.frame.q_ned_frd, q) < math.radians(1.0)        # ... and the vehicle is there
     p = _build(L, POS)
     assert p.z == pytest.approx(c.home_ned[2] - 1.0, abs=1e-3)    # position held independently
+
+
+def test_type_mask_marks_what_is_unused(hover):
+    L, c = hover, hover.commander
+    assert c.set_guided_target(None, (1.0, 0.5, 0.0), None, None, None).result == MavResult.ACCEPTED
+    L.run_for(1.0)
+    p = _build(L, POS)
+    assert p.type_mask & 0b111 == 0b111          # a velocity command: no position is tracked
+    assert not p.type_mask & 0b111000            # ... the velocity is
+    assert (p.vx, p.vy, p.vz) == pytest.approx((1.0, 0.5, 0.0), abs=0.05)
+    assert c.set_guided_target((5.0, 5.0, -5.0), None, None, None, None).result == MavResult.ACCEPTED
+    L.run_for(1.0)
+    assert not _build(L, POS).type_mask & 0b111  # back to a position target
