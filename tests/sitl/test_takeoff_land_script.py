@@ -13,7 +13,7 @@ pytestmark = pytest.mark.sitl
 @pytest.mark.parametrize("speedup,estimator,tolerance", [
     # the foundation's acceptance, 0.2 m, on truth and on the default EKF. EKF: the estimate
     # moves with each 5 Hz GPS correction and the controller follows; measured 0.127-0.130 m
-    # (9 runs). Truth: 0.025-0.028 m. The error is taken from the vehicle's take-off point
+    # (8 runs). Truth: 0.025-0.028 m. The error is taken from the vehicle's take-off point
     # (its POSITION_TARGET_LOCAL_NED); from the last LOCAL_POSITION_NED before NAV_TAKEOFF it
     # was 0.23 m in some runs, the EKF estimate moving a decimetre at ~1 s after boot
     (0, "truth", "0.2"), (1, "truth", "0.2"), (0, "vehicle", "0.2"), (1, "vehicle", "0.2")])
