@@ -152,7 +152,7 @@ class GcsService:
                 ln.streams.force_heartbeat()
                 if mode_changed and ln.has_peer:
                     ln.send(BUILDERS[M.MAVLINK_MSG_ID_CURRENT_MODE](status, self.ident))
-        home = getattr(status, "home", None)
+        home = status.home
         if home is not self._home_sent:
             self._home_sent = home
             if home is not None:

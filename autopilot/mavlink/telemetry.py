@@ -86,6 +86,15 @@ def _clamp_int(v: float, lo: int, hi: int, bad: int | None = None) -> int:
     return lo if v < lo else hi if v > hi else v
 
 
+def _lat_e7(deg: float) -> int:
+    """Latitude in degE7 for the wire (0 if not finite)."""
+    return _clamp_int(deg * 1e7, -900000000, 900000000, 0)
+
+
+def _lon_e7(deg: float) -> int:
+    return _clamp_int(deg * 1e7, -1800000000, 1800000000, 0)
+
+
 def _ms(t: float) -> int:
     return _clamp_int(t * 1000.0, 0, 0xFFFFFFFF)
 
@@ -173,8 +182,7 @@ def global_position_int(status, ident: Identity):
     rel = status.home_ned_m[2] - d
     I32 = 2 ** 31 - 1
     return M.MAVLink_global_position_int_message(
-        _ms(status.time_s), _clamp_int(lat * 1e7, -900000000, 900000000, 0),
-        _clamp_int(lon * 1e7, -1800000000, 1800000000, 0),
+        _ms(status.time_s), _lat_e7(lat), _lon_e7(lon),
         _clamp_int(alt * 1000.0, -I32, I32, 0), _clamp_int(rel * 1000.0, -I32, I32, 0),
         _clamp_int(v[0] * 100.0, -32767, 32767, 0), _clamp_int(v[1] * 100.0, -32767, 32767, 0),
         _clamp_int(v[2] * 100.0, -32767, 32767, 0), _heading_cdeg(status))
@@ -198,8 +206,7 @@ def gps_raw_int(status, ident: Identity):
         if gs > 0.2 else 65535
     I32 = 2 ** 31 - 1
     return M.MAVLink_gps_raw_int_message(
-        t_us, _clamp_int(g.fix_type, 0, 8), _clamp_int(g.lat_deg * 1e7, -900000000, 900000000, 0),
-        _clamp_int(g.lon_deg * 1e7, -1800000000, 1800000000, 0),
+        t_us, _clamp_int(g.fix_type, 0, 8), _lat_e7(g.lat_deg), _lon_e7(g.lon_deg),
         _clamp_int(g.alt_amsl_m * 1000.0, -I32, I32, 0),
         _clamp_int(g.eph_m * 100.0, 0, 65534, 65535), _clamp_int(g.epv_m * 100.0, 0, 65534, 65535),
         _clamp_int(gs * 100.0, 0, 65534, 65535), cog, _clamp_int(g.satellites, 0, 254, 255),
@@ -224,8 +231,7 @@ def home_position(status, ident: Identity):
     x, y, z = status.home_ned_m
     I32 = 2 ** 31 - 1
     return M.MAVLink_home_position_message(
-        _clamp_int(h.lat_deg * 1e7, -900000000, 900000000, 0),
-        _clamp_int(h.lon_deg * 1e7, -1800000000, 1800000000, 0),
+        _lat_e7(h.lat_deg), _lon_e7(h.lon_deg),
         _clamp_int(h.alt_amsl_m * 1000.0, -I32, I32, 0), x, y, z, (1.0, 0.0, 0.0, 0.0),
         0.0, 0.0, 0.0, _clamp_int(status.time_s * 1e6, 0, 2 ** 63 - 1))
 
@@ -235,8 +241,7 @@ def gps_global_origin(status, ident: Identity):
     o = status.origin
     I32 = 2 ** 31 - 1
     return M.MAVLink_gps_global_origin_message(
-        _clamp_int(o.lat_deg * 1e7, -900000000, 900000000, 0),
-        _clamp_int(o.lon_deg * 1e7, -1800000000, 1800000000, 0),
+        _lat_e7(o.lat_deg), _lon_e7(o.lon_deg),
         _clamp_int(o.alt_amsl_m * 1000.0, -I32, I32, 0), _clamp_int(status.time_s * 1e6, 0, 2 ** 63 - 1))
 
 
