@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from autopilot.app.loop import Autopilot, AutopilotOptions
 from autopilot.app.sensor_frame import parse_state
+from autopilot.vehicle_api import CopterMode, MavResult
 from sitl.airframe import Airframe
 from sitl.geo import DEFAULT_HOME, GeoOrigin
 
@@ -40,6 +41,16 @@ class OfflineLoop:
                 each(f, self)
             if f.time_s >= t_end - 1e-9:
                 return f
+
+    def guided_takeoff(self, alt_m: float, settle_s: float):
+        """GUIDED, arm, NAV_TAKEOFF to alt_m above home, then run settle_s: how most flight
+        tests start. Raises RuntimeError with the commander's reason if a step is refused."""
+        c = self.commander
+        for step in (lambda: c.set_mode(CopterMode.GUIDED), c.arm, lambda: c.takeoff(alt_m)):
+            r = step()
+            if r.result != MavResult.ACCEPTED:
+                raise RuntimeError(r.reason or f"refused: {r.result!r}")
+        return self.run_for(settle_s)
 
     @property
     def commander(self):

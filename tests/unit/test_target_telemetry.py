@@ -6,9 +6,10 @@ import pytest
 
 from autopilot.app.offline import OfflineLoop
 from autopilot.control.attitude_math import euler_to_quat
+from autopilot.estimation.quat import quat_angle_between
 from autopilot.mavlink.dialect import mavlink as M
 from autopilot.mavlink.telemetry import BUILDERS, Identity
-from autopilot.vehicle_api import CopterMode, MavResult
+from autopilot.vehicle_api import MavResult
 from sitl.airframe import load_airframe
 
 ATT, POS = M.MAVLINK_MSG_ID_ATTITUDE_TARGET, M.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED
@@ -22,19 +23,11 @@ def _build(loop, mid):
     return msg
 
 
-def qdist(a, b) -> float:
-    return 2.0 * math.acos(min(1.0, abs(sum(x * y for x, y in zip(a, b)))))
-
-
 @pytest.fixture()
 def hover():
     L = OfflineLoop(load_airframe("os4"))
     L.run_for(3.0)
-    c = L.commander
-    assert c.set_mode(CopterMode.GUIDED).result == MavResult.ACCEPTED
-    assert c.arm().result == MavResult.ACCEPTED
-    assert c.takeoff(5.0).result == MavResult.ACCEPTED
-    L.run_for(12.0)
+    L.guided_takeoff(5.0, settle_s=12.0)
     return L
 
 
@@ -58,7 +51,7 @@ def test_hover_targets(hover):
     af = L.ap.af
     hover_frac = af.mass_kg * 9.80665 / af.max_thrust_n()
     assert a.thrust == pytest.approx(hover_frac, rel=0.05)          # weight, over max thrust
-    assert qdist(a.q, euler_to_quat(0.0, 0.0, c._yaw())) < math.radians(2.0)
+    assert quat_angle_between(a.q, euler_to_quat(0.0, 0.0, c._yaw())) < math.radians(2.0)
 
 
 def test_velocity_target_shows_up(hover):
@@ -68,25 +61,22 @@ def test_velocity_target_shows_up(hover):
     p = _build(L, POS)
     assert p.vx == pytest.approx(2.0, abs=0.05)
     a = _build(L, ATT)
-    assert qdist(a.q, L.frame.q_ned_frd) < math.radians(2.0)      # the vehicle flies its target
+    assert quat_angle_between(a.q, L.frame.q_ned_frd) < math.radians(2.0)      # the vehicle flies its target
     assert a.q[2] < -1e-3                    # nose down against the drag of eq. 7 at 2 m/s
 
 
 def test_omnidirectional_attitude_target_is_reported():
     L = OfflineLoop(load_airframe("biotetra_ideal"), params={"AHRS_EKF_TYPE": 10})
     L.run_for(1.0)
+    L.guided_takeoff(1.0, settle_s=8.0)
     c = L.commander
-    assert c.set_mode(CopterMode.GUIDED).result == MavResult.ACCEPTED
-    assert c.arm().result == MavResult.ACCEPTED
-    assert c.takeoff(1.0).result == MavResult.ACCEPTED
-    L.run_for(8.0)
     q = euler_to_quat(0.0, math.radians(30.0), 0.0)
     for _ in range(250):                                          # a streamed target, 1 s
         assert c.set_attitude_target(q, None).result == MavResult.ACCEPTED
         L.step()
     a = _build(L, ATT)
-    assert qdist(a.q, q) < 1e-9                                   # the target itself
-    assert qdist(L.frame.q_ned_frd, q) < math.radians(1.0)        # ... and the vehicle is there
+    assert tuple(a.q) == pytest.approx(q, abs=1e-12)              # the target itself
+    assert quat_angle_between(L.frame.q_ned_frd, q) < math.radians(1.0)        # ... and the vehicle is there
     p = _build(L, POS)
     assert p.z == pytest.approx(c.home_ned[2] - 1.0, abs=1e-3)    # position held independently
 
