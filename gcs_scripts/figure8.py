@@ -21,7 +21,7 @@ import argparse
 import math
 import sys
 
-from omni_link import Fail, add_common_args, connect, plt_or_none
+from omni_link import Fail, add_common_args, connect, plt_or_none, save_figure
 
 WX, WY, AX, AY, Z = 0.135, 0.27, 0.5, 0.7, 1.0
 
@@ -109,10 +109,7 @@ def save_plot(path, rec, skip) -> None:
     ax[1][1].set_xlabel("t [s]")
     ax[1][1].set_ylabel("position error [mm]")
     ax[1][1].legend()
-    fig.suptitle("figure8.py: seed 000 eq. 29 at level attitude")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    print(f"  plot saved to {path}")
+    save_figure(fig, path, "figure8.py: seed 000 eq. 29 at level attitude")
 
 
 if __name__ == "__main__":

@@ -17,7 +17,7 @@ import argparse
 import math
 import sys
 
-from omni_link import MAV, Fail, add_common_args, connect, plt_or_none
+from omni_link import MAV, Fail, add_common_args, connect, plt_or_none, save_figure
 
 FAILURE_UNIT_SYSTEM_MOTOR = 101
 FAILURE_TYPE_OFF = 1
@@ -76,10 +76,7 @@ def save_plot(path, track, t_fail, hold) -> None:
     ax[1].set_xlabel("time since the failure [s]")
     for a in ax:
         a.axvline(0.0, color="red", ls=":")
-    fig.suptitle("module_failure.py: one module's motor off in hover, then LAND")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    print(f"  plot saved to {path}")
+    save_figure(fig, path, "module_failure.py: one module's motor off in hover, then LAND")
 
 
 if __name__ == "__main__":

@@ -132,5 +132,13 @@ def plt_or_none():
         return None
 
 
+def save_figure(fig, path, title: str) -> None:
+    """Title, lay out and save a finished figure as PNG; say where."""
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    print(f"  plot saved to {path}")
+
+
 __all__ = ["Fail", "MAV", "OmniVehicle", "add_common_args", "connect", "plt_or_none", "quat_angle",
-           "quat_mul"]
+           "quat_mul", "save_figure"]

@@ -17,7 +17,7 @@ import argparse
 import math
 import sys
 
-from omni_link import Fail, add_common_args, connect, plt_or_none, quat_angle, quat_mul
+from omni_link import Fail, add_common_args, connect, plt_or_none, quat_angle, quat_mul, save_figure
 
 
 def profile(s: float, duration: float) -> tuple[float, float]:
@@ -101,10 +101,7 @@ def save_plot(path, rec, pos_err, att, duration) -> None:
     ax[2].plot([s for s, _ in pos_err], [e * 100 for _, e in pos_err])
     ax[2].set_ylabel("position deviation [cm]")
     ax[2].set_xlabel("t [s]")
-    fig.suptitle("omni_rotate.py: 360 deg about body Y, holding position (seed 000 Fig. 5-6)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    print(f"  plot saved to {path}")
+    save_figure(fig, path, "omni_rotate.py: 360 deg about body Y, holding position (seed 000 Fig. 5-6)")
 
 
 if __name__ == "__main__":

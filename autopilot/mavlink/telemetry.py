@@ -241,8 +241,8 @@ def gps_global_origin(status, ident: Identity):
     o = status.origin
     I32 = 2 ** 31 - 1
     return M.MAVLink_gps_global_origin_message(
-        _lat_e7(o.lat_deg), _lon_e7(o.lon_deg),
-        _clamp_int(o.alt_amsl_m * 1000.0, -I32, I32, 0), _clamp_int(status.time_s * 1e6, 0, 2 ** 63 - 1))
+        _lat_e7(o.lat_deg), _lon_e7(o.lon_deg), _clamp_int(o.alt_amsl_m * 1000.0, -I32, I32, 0),
+        _clamp_int(status.time_s * 1e6, 0, 2 ** 63 - 1))
 
 
 # -- targets the controllers track (armed only) -----------------------------------------------
