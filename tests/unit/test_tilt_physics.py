@@ -164,12 +164,10 @@ def test_mujoco_joints_turn_the_rotor_to_the_formula_axis(bt):
             assert np.allclose(d.xaxis[ja], tm.alpha_axis_frd(i, ang[4 + i]), atol=1e-12)
 
 
-@pytest.mark.parametrize("seed", [1, 2, 3])
-def test_closed_form_wrench_ideal_actuators(bti, seed):
-    """Rotors at the speeds of a random (f, alpha, beta) set: body acceleration and angular
-    acceleration are A u / M (eq. 18, 21-23) with A = wrench_matrix(k2), u_i = f_i g(a_i, b_i)
-    (eq. 16), the drag torque included."""
-    af = quiet(bti, rotor_inertia=0.0)
+def _random_tilt_frame(af, seed: int):
+    """One 1 kHz frame from a level rest with rotors and servos at a random (f, alpha, beta)
+    set; returns (sim, state, alpha, beta, w, A u) with A = wrench_matrix(k2) (eq. 18) and
+    u_i = f_i g(a_i, b_i) (eq. 16), the drag torque included."""
     tm = tilt_modules_of(af)
     rng = np.random.default_rng(seed)
     f = rng.uniform(0.5, 6.0, 4)
@@ -181,7 +179,16 @@ def test_closed_form_wrench_ideal_actuators(bti, seed):
     s = sim.step_frame(pwm_for(af, w, alpha, beta), 1000)
     u = np.concatenate([f[i] * tilt_direction(alpha[i], beta[i]) for i in range(4)])
     k2 = af.rotor.drag_coeff_d / af.rotor.thrust_coeff_b
-    wrench = tm.wrench_matrix(drag_ratio_k2=k2) @ u
+    return sim, s, alpha, beta, w, tm.wrench_matrix(drag_ratio_k2=k2) @ u
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_closed_form_wrench_ideal_actuators(bti, seed):
+    """Rotors at the speeds of a random (f, alpha, beta) set: body acceleration and angular
+    acceleration are A u / M (eq. 18, 21-23) with A = wrench_matrix(k2), u_i = f_i g(a_i, b_i)
+    (eq. 16), the drag torque included."""
+    af = quiet(bti, rotor_inertia=0.0)
+    sim, s, alpha, beta, w, wrench = _random_tilt_frame(af, seed)
     # the frame is one substep from a level rest: the force (world = body axes at the start)
     # and the torque (body axes) are held over it, so the accelerations are exact
     assert np.allclose(sim.data.qacc[:3] - [0, 0, G], wrench[:3] / af.mass_kg, rtol=1e-9,
@@ -197,17 +204,7 @@ def test_closed_form_force_with_servo_joints(bt):
     F / m; the angular acceleration is the rigid value up to the stages' own inertia (the
     servo carries them along through its velocity loop, ~0.8 % of J)."""
     af = quiet(bt, rotor_inertia=0.0)
-    tm = tilt_modules_of(af)
-    rng = np.random.default_rng(7)
-    f = rng.uniform(0.5, 6.0, 4)
-    alpha, beta = rng.uniform(-1.4, 1.4, 4), rng.uniform(-3.1, 3.1, 4)
-    w = np.sqrt(f / af.rotor.thrust_coeff_b)
-    sim = Simulator(af)
-    sim.set_state(pos_ned=[0, 0, -50.0], vel_ned=[0, 0, 0], quat=[1, 0, 0, 0],
-                  omega_frd=[0, 0, 0], rotor_speeds=w, servo_angles=list(alpha) + list(beta))
-    s = sim.step_frame(pwm_for(af, w, alpha, beta), 1000)
-    u = np.concatenate([f[i] * tilt_direction(alpha[i], beta[i]) for i in range(4)])
-    wrench = tm.wrench_matrix(af.rotor.drag_coeff_d / af.rotor.thrust_coeff_b) @ u
+    sim, s, alpha, beta, w, wrench = _random_tilt_frame(af, 7)
     assert np.allclose(sim.data.qacc[:3] - [0, 0, G], wrench[:3] / af.mass_kg, rtol=1e-9,
                        atol=1e-9)
     assert np.allclose(sim.data.qacc[3:6], wrench[3:] / np.asarray(af.inertia_kg_m2),
