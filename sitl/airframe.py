@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from sitl.paths import AIRFRAMES_DIR
+from sitl.paths import airframe_dirs
 
 MAV_TYPES = {  # MAV_TYPE values we may present (MAVLink common.xml)
     "FIXED_WING": 1, "QUADROTOR": 2, "COAXIAL": 3, "HELICOPTER": 4, "HEXAROTOR": 13,
@@ -158,18 +158,27 @@ def _positive(d: dict, key: str, what: str) -> float:
 
 
 def available_airframes() -> list[str]:
-    return sorted(p.stem for p in AIRFRAMES_DIR.glob("*.yaml"))
+    """Names of every airframe found in $SITL_PARAMS_DIR and the shipped airframes."""
+    return sorted({p.stem for d in airframe_dirs() for p in d.glob("*.yaml")})
 
 
-def airframe_path(name: str) -> Path:
-    p = Path(name)
-    if p.suffix in (".yaml", ".yml") and p.exists():
-        return p
-    p = AIRFRAMES_DIR / f"{name}.yaml"
-    if not p.exists():
-        raise AirframeError(
-            f"unknown airframe '{name}' (have: {', '.join(available_airframes())})")
-    return p
+def airframe_path(name: str, near: Path | None = None) -> Path:
+    """The YAML file of airframe `name`: a path to a .yaml/.yml file, or a name looked up in the
+    directory of `near` (the file that `inherit:`s it), then $SITL_PARAMS_DIR, then the shipped
+    airframes; the first match wins."""
+    p = Path(name).expanduser()
+    here = [near.parent] if near is not None and not p.is_absolute() else []
+    if p.suffix in (".yaml", ".yml"):
+        for cand in [*(d / p for d in here), p]:
+            if cand.is_file():
+                return cand
+        raise AirframeError(f"airframe file not found: {name}")
+    dirs = [*here, *airframe_dirs()]
+    for d in dirs:
+        if (d / f"{name}.yaml").is_file():
+            return d / f"{name}.yaml"
+    raise AirframeError(f"unknown airframe '{name}' (have: {', '.join(available_airframes())}; "
+                        f"looked in {', '.join(str(d) for d in dirs)})")
 
 
 def _deep_merge(base: dict, over: dict) -> dict:
@@ -191,7 +200,7 @@ def _read_yaml(path: Path, depth: int = 0) -> dict:
     if parent is not None:
         if depth > 4:
             raise AirframeError(f"{path}: 'inherit' nested too deeply")
-        raw = _deep_merge(_read_yaml(airframe_path(str(parent)), depth + 1), raw)
+        raw = _deep_merge(_read_yaml(airframe_path(str(parent), near=path), depth + 1), raw)
     return raw
 
 

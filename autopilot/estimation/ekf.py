@@ -51,7 +51,7 @@ from sitl.geo import GeoOrigin, geodetic_to_ned
 G = 9.80665
 N = 18                      # error-state size
 
-# name -> default (the simulated os4 sensors, params/airframes/os4.yaml, are the reference: the
+# name -> default (the simulated os4 sensors, sitl/params/airframes/os4.yaml, are the reference: the
 # filter's noise is the simulator's with a margin for the down-sampled covariance prediction)
 DEFAULTS: dict[str, float] = {
     "EKF_GATE": 5.0,           # innovation gate [sigma]

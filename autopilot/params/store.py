@@ -1,6 +1,6 @@
 """The parameter store: schema metadata, airframe overrides, validated writes, atomic storage.
 
-One schema (params/schema/*.yaml) lists every parameter with name, type, default, range, unit
+One schema (sitl/params/schema/*.yaml) lists every parameter with name, type, default, range, unit
 and description. Values are validated on every write (finite, in range, integral for integer
 types); a rejected write leaves the stored value unchanged and says why. Values persist in
 `<state_dir>/params.parm` (MAVProxy's `NAME VALUE` format), written atomically.

@@ -11,7 +11,7 @@ pytestmark = pytest.mark.sitl
 
 def test_float_and_int_params_read_write_and_refusals(drone):
     p = drone.param
-    # floats (params/schema/position.yaml: WPNAV_SPEED float 20..2000, RTL_ALT float 200..300000)
+    # floats (sitl/params/schema/position.yaml: WPNAV_SPEED float 20..2000, RTL_ALT float 200..300000)
     assert p.get_param_float("WPNAV_SPEED") == pytest.approx(500.0)
     p.set_param_float("WPNAV_SPEED", 750.0)
     assert p.get_param_float("WPNAV_SPEED") == pytest.approx(750.0)
