@@ -7,19 +7,24 @@ Start it by hand next to a `simbridge` (or any ArduPilot-JSON physics) with e.g.
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import sys
 from pathlib import Path
 
 from sitl.airframe import AirframeError, load_airframe
+from sitl.cli_common import add_common_arguments, setup_logging
 from sitl.geo import DEFAULT_HOME, parse_home
 from sitl.ports import default_mavlink_urls, physics_port, sysid_for
+
+log = logging.getLogger(__name__)
 
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="autopilot", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--airframe", default="os4", help="airframe name in params/airframes/ (default os4)")
+    ap.add_argument("--airframe", default="os4", help="airframe NAME (searched in $SITL_PARAMS_DIR, then the shipped "
+                         "airframes) or PATH.yaml (default os4)")
     ap.add_argument("--instance", type=int, default=0, help="instance number N: sysid 1+N, shifted ports")
     ap.add_argument("--sysid", type=int, default=None, help="MAVLink system id (default 1+instance)")
     ap.add_argument("--mavlink", action="append", default=None, metavar="URL",
@@ -35,11 +40,13 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--profile-out", default=None, help="write per-stage timing JSON here at exit")
     ap.add_argument("--physics-timeout", type=float, default=None,
                     help="exit non-zero if the physics does not answer for this many wall seconds")
+    add_common_arguments(ap)
     return ap
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    setup_logging("autopilot", args.log_level)
     try:
         airframe = load_airframe(args.airframe)
         home = parse_home(args.home) if args.home else DEFAULT_HOME
@@ -53,7 +60,7 @@ def main(argv=None) -> int:
         else:
             phys = ("127.0.0.1", physics_port(args.instance))
     except (AirframeError, ValueError) as exc:
-        print(f"autopilot: {exc}", file=sys.stderr)
+        log.error("%s", exc)
         return 2
     from autopilot.app.loop import Autopilot, AutopilotOptions, install_signal_handlers
     state_dir = Path(args.state_dir) if args.state_dir else \
@@ -70,14 +77,15 @@ def main(argv=None) -> int:
     try:
         ap = Autopilot(airframe, home, opts)
     except (OSError, ValueError) as exc:
-        print(f"autopilot: cannot start: {exc}", file=sys.stderr)
+        log.error("cannot start: %s", exc)
         return 2
     install_signal_handlers(ap)
     code = ap.run()
     if ap.reboot:
         # PREFLIGHT_REBOOT_SHUTDOWN: a fresh process (same pid, so `sitl` keeps watching it);
         # simbridge keeps simulating and takes frame 0 as "autopilot restarted"
-        print("autopilot: rebooting", file=sys.stderr, flush=True)
+        log.info("rebooting")
+        logging.shutdown()
         os.execv(sys.executable, [sys.executable, "-m", "autopilot.cli",
                                   *(argv if argv is not None else sys.argv[1:])])
     return code

@@ -2,16 +2,20 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import signal
 import sys
 
 from sitl.airframe import AirframeError, load_airframe
+from sitl.cli_common import add_common_arguments, setup_logging
 from sitl.geo import DEFAULT_HOME, parse_home
 from sitl.jsonlink import physics_port
 from simbridge.environment.wind import WindConfig
 from simbridge.faults import FaultError, parse_fault_arg
 from simbridge.link.server import PhysicsServer, log
 from simbridge.simulator import Simulator
+
+_log = logging.getLogger(__name__)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -59,7 +63,8 @@ def _fault(text: str) -> tuple[float, dict]:
 
 def parse_args(argv=None) -> argparse.Namespace:
     p = _Parser(prog="simbridge", description="Physics process of the SITL (ArduPilot JSON link).")
-    p.add_argument("--airframe", default="os4", help="params/airframes/<NAME>.yaml or a path")
+    p.add_argument("--airframe", default="os4", help="airframe NAME (searched in $SITL_PARAMS_DIR, then the "
+                   "shipped airframes) or PATH.yaml (default os4)")
     p.add_argument("--instance", type=int, default=0, help="port = 9002 + 10 * N")
     p.add_argument("--host", default="127.0.0.1")
     p.add_argument("--port", type=int, default=None, help="overrides the instance's port")
@@ -75,6 +80,7 @@ def parse_args(argv=None) -> argparse.Namespace:
                         "in order (gps.mode=lost@30, mag.disturbance_gauss=0.3,0,0@10, "
                         "baro.clear@60, motor.off=2@20, motor.ok=2@40, clear@90; see "
                         "docs/faults.md)")
+    add_common_arguments(p)
     a = p.parse_args(argv)
     if a.instance < 0:
         p.error("--instance must be >= 0")
@@ -85,10 +91,11 @@ def parse_args(argv=None) -> argparse.Namespace:
 
 def main(argv=None) -> int:
     a = parse_args(argv)
+    setup_logging("simbridge", a.log_level)
     try:
         af = load_airframe(a.airframe)
     except (AirframeError, OSError, ValueError) as exc:
-        print(f"simbridge: error: {exc}", file=sys.stderr)
+        _log.error("error: %s", exc)
         return 2
     port = physics_port(a.instance) if a.port is None else a.port
     sim = Simulator(af, home=a.home, seed=a.seed, physics_rate_hz=a.physics_rate,
@@ -97,12 +104,12 @@ def main(argv=None) -> int:
         for t, spec in a.fault:
             sim.faults.add_scheduled(t, spec)      # validated again against this vehicle
     except FaultError as exc:
-        print(f"simbridge: error: argument --fault: {exc}", file=sys.stderr)
+        _log.error("error: argument --fault: %s", exc)
         return 2
     try:
         server = PhysicsServer(sim, a.host, port)
     except OSError as exc:
-        print(f"simbridge: error: cannot bind udp {a.host}:{port}: {exc}", file=sys.stderr)
+        _log.error("error: cannot bind udp %s:%s: %s", a.host, port, exc)
         return 1
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: server.stop())

@@ -1,14 +1,15 @@
 """`sitl`: start simbridge (physics) and autopilot (flight stack) as two processes, in lockstep.
 
 Command-line contract (stable; scripts and tests outside the repository rely on it):
-    sitl [--airframe NAME] [--speedup S] [--mavlink URL]... [--instance N]
-         [--home LAT,LON,ALT] [--state-dir DIR]
+    sitl [--airframe NAME|PATH.yaml] [--speedup S] [--mavlink URL]... [--instance N]
+         [--home LAT,LON,ALT] [--state-dir DIR] [--log-level LEVEL] [--version]
 SIGINT/SIGTERM stop both processes and exit 0; if either dies the other is stopped and sitl
 exits non-zero with a one-line reason.
 """
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import signal
 import subprocess
@@ -17,8 +18,11 @@ import time
 from pathlib import Path
 
 from sitl.airframe import AirframeError, available_airframes, load_airframe
+from sitl.cli_common import add_common_arguments, setup_logging
 from sitl.geo import DEFAULT_HOME, parse_home
 from sitl.ports import default_mavlink_urls, physics_port, sysid_for
+
+log = logging.getLogger(__name__)
 
 EPILOG = """\
 links (pymavlink URL syntax, repeatable --mavlink):
@@ -31,6 +35,10 @@ examples:
   sitl                                   os4 in real time, QGroundControl autoconnects
   sitl --speedup 0 --mavlink udpin:127.0.0.1:14551   as fast as possible, a script connects
   sitl --instance 1                      a second vehicle: sysid 2, physics port 9012, MAVSDK 14541
+  sitl --airframe ./my_quad.yaml         your own airframe file (may `inherit: os4`)
+
+airframes: a NAME is looked up in the directories of $SITL_PARAMS_DIR (os.pathsep-separated),
+then in the airframes shipped with the package.
 """
 
 
@@ -38,7 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="sitl", description=__doc__.split("\n")[0],
                                  epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--airframe", default="os4",
-                    help=f"airframe file in params/airframes/ (default os4; have: {', '.join(available_airframes())})")
+                    help=f"airframe NAME or PATH.yaml (default os4; have: {', '.join(available_airframes())})")
     ap.add_argument("--speedup", type=float, default=1.0,
                     help="1 paces to the wall clock (default), 0 runs as fast as the CPU allows, "
                          "S paces to S times real time")
@@ -55,6 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--fault", action="append", default=[], metavar="SPEC@T",
                     help="scripted sensor fault for simbridge, e.g. gps.mode=lost@30 "
                          "(repeatable; grammar in docs/faults.md)")
+    add_common_arguments(ap)
     return ap
 
 
@@ -96,6 +105,7 @@ def _stop(proc: subprocess.Popen, timeout: float = 3.0) -> None:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    setup_logging("sitl", args.log_level)
     try:
         airframe = load_airframe(args.airframe)
         home = parse_home(args.home) if args.home else DEFAULT_HOME
@@ -107,7 +117,7 @@ def main(argv=None) -> int:
         for u in urls:
             _validate_url(u)
     except (AirframeError, ValueError) as exc:
-        print(f"sitl: {exc}", file=sys.stderr)
+        log.error("%s", exc)
         return 2
     state_dir = Path(args.state_dir or Path("sitl-state") / f"{airframe.name}-{args.instance}")
     state_dir.mkdir(parents=True, exist_ok=True)
@@ -115,7 +125,8 @@ def main(argv=None) -> int:
     home_s = f"{home.lat_deg},{home.lon_deg},{home.alt_amsl_m}"
     py = sys.executable
     sim_cmd = [py, "-m", "simbridge.cli", "--airframe", args.airframe, "--instance",
-               str(args.instance), "--port", str(port), f"--home={home_s}", "--seed", str(args.seed)]
+               str(args.instance), "--port", str(port), f"--home={home_s}", "--seed", str(args.seed),
+               "--log-level", args.log_level]
     if args.wind:
         sim_cmd += [f"--wind={args.wind}"]       # "=": a negative first component is no flag
     for spec in args.fault:
@@ -123,7 +134,7 @@ def main(argv=None) -> int:
     ap_cmd = [py, "-m", "autopilot.cli", "--airframe", args.airframe, "--instance",
               str(args.instance), "--speedup", repr(args.speedup), f"--home={home_s}",
               "--physics", f"127.0.0.1:{port}", "--state-dir", str(state_dir),
-              "--physics-timeout", "30"]
+              "--physics-timeout", "30", "--log-level", args.log_level]
     for u in urls:
         ap_cmd += ["--mavlink", u]
 
@@ -162,7 +173,7 @@ def main(argv=None) -> int:
         _stop(ap)
         _stop(sim)
     if reason:
-        print(f"sitl: {reason}; stopped", file=sys.stderr)
+        log.error("%s; stopped", reason)
     return code
 
 

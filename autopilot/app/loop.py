@@ -13,9 +13,9 @@ Simulated time comes only from the physics timestamps. `speedup` paces it to the
 from __future__ import annotations
 
 import json
+import logging
 import math
 import signal
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +35,8 @@ from autopilot.params.store import ParamStore, load_schema
 from autopilot.types import ActuatorCommand, SensorFrame
 from sitl.airframe import Airframe
 from sitl.geo import GeoOrigin
+
+log = logging.getLogger(__name__)
 
 STAGES = ("physics", "parse", "estimator", "commander", "controller", "allocator", "overlap",
           "pacing", "est_idle")         # est_idle: estimator work done in the overlap (part of it)
@@ -283,14 +285,14 @@ class Autopilot:
                 except PhysicsLinkTimeout as exc:
                     if self._stop:
                         break
-                    print(f"autopilot: {exc}", file=sys.stderr)
+                    log.error("%s", exc)
                     return 3
                 tb = pc()
                 self._pending_raw = link.last_raw
                 try:
                     frame = parse_state(state, link.frame_count)
                 except StateLineError as exc:
-                    print(f"autopilot: bad state line: {exc}", file=sys.stderr)
+                    log.warning("bad state line: %s", exc)
                     continue
                 tc = pc()
                 prof["physics"] += tb - ta - self._gcs_dt

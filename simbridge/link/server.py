@@ -19,9 +19,9 @@ how `stop()` is noticed).
 """
 from __future__ import annotations
 
+import logging
 import select
 import socket
-import sys
 import time
 
 import orjson
@@ -30,8 +30,11 @@ from simbridge.faults import FaultError
 from sitl.jsonlink import PacketError, encode_state, unpack_servo
 
 
+_log = logging.getLogger(__name__)
+
+
 def log(msg: str) -> None:
-    print(f"simbridge: {msg}", file=sys.stderr, flush=True)
+    _log.info(msg)
 
 
 class PhysicsServer:

@@ -1,0 +1,6 @@
+"""`python -m sitl` = the `sitl` command."""
+import sys
+
+from sitl.launcher import main
+
+sys.exit(main())
