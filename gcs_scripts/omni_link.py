@@ -12,7 +12,7 @@ import math
 
 from takeoff_land import Fail, Vehicle, mavutil
 
-from autopilot.estimation.quat import quat_angle_between as quat_angle, quat_mul
+from sitl.geometry import quat_angle_between as quat_angle, quat_mul
 
 MAV = mavutil.mavlink
 # SET_POSITION_TARGET_LOCAL_NED: position + velocity + acceleration, yaw and yaw rate ignored

@@ -18,21 +18,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from autopilot.logs.flight_log import export_csv, read_flight_log  # noqa: E402
+from sitl.geometry import quat_to_euler_array as quat_to_euler  # noqa: E402
+from sitl.geometry import wrap_pi as wrap  # noqa: E402
 
 POSITION = 3
-
-
-def quat_to_euler(q: np.ndarray) -> np.ndarray:
-    """(N,4) w,x,y,z (NED<-FRD) -> (N,3) roll, pitch, yaw [rad] (ZYX)."""
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return np.stack([roll, pitch, yaw], axis=1)
-
-
-def wrap(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2 * np.pi) - np.pi
 
 
 def _rms(a: np.ndarray) -> float:

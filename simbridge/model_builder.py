@@ -20,9 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from sitl.airframe import Airframe
+from sitl.geometry import G
 from sitl.tilt_modules import TiltModuleSet, tilt_modules_of
-
-G = 9.80665                      # standard gravity [m/s^2], the same value the IMU model uses
 CONTACT_SOLREF = "0.004 10"      # time constant [s], damping ratio (overdamped: no rebound)
 CONTACT_SOLIMP = "0.99 0.999 0.001"
 GEAR_FRICTION = "0.8 0.005 0.0001"

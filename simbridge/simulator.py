@@ -23,6 +23,7 @@ import mujoco
 
 from sitl.airframe import Airframe
 from sitl.geo import DEFAULT_HOME, GeoOrigin
+from sitl.geometry import G, quat_to_rot
 from sitl.tilt_modules import tilt_modules_of
 from simbridge.actuators import RotorSet
 from simbridge.actuators.tilt import TiltActuators
@@ -30,8 +31,7 @@ from simbridge.aero.drag import body_drag
 from simbridge.environment.magfield import CANBERRA_NED_GAUSS
 from simbridge.environment.wind import Wind, WindConfig
 from simbridge.faults import FaultState
-from simbridge.frames import quat_to_rot
-from simbridge.model_builder import G, build_mjcf
+from simbridge.model_builder import build_mjcf
 from simbridge.sensors.baro import Baro
 from simbridge.sensors.battery import Battery
 from simbridge.sensors.gps import Gps

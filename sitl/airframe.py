@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from sitl.geometry import G
 from sitl.paths import airframe_dirs
 
 MAV_TYPES = {  # MAV_TYPE values we may present (MAVLink common.xml)
@@ -110,7 +111,7 @@ class Airframe:
         """Collective thrust with every rotor at max speed (axes vertical)."""
         return self.n_rotors * self.rotor.thrust_coeff_b * self.rotor.max_speed_rad_s ** 2
 
-    def hover_speed_rad_s(self, g: float = 9.80665) -> float:
+    def hover_speed_rad_s(self, g: float = G) -> float:
         """Rotor speed at which the thrust of all rotors equals the weight (axes vertical)."""
         return float(np.sqrt(self.mass_kg * g / (self.n_rotors * self.rotor.thrust_coeff_b)))
 

@@ -43,27 +43,14 @@ from typing import Any
 
 import numpy as np
 
+from sitl.geometry import rot_y, rot_z, wrap_pi
+
 COS_GAMMA = math.sqrt(6.0) / 3.0
 SIN_GAMMA = math.sqrt(3.0) / 3.0
 GAMMA_RAD = math.atan2(SIN_GAMMA, COS_GAMMA)      # 35.26 deg
 C_FLU_TO_FRD = np.diag([1.0, -1.0, -1.0])
 PWM_CENTER_US = 1500.0
 PWM_PER_RAD = 500.0 / math.pi
-
-
-def rot_x(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def rot_y(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def rot_z(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def seed_positions_zup(l: float) -> np.ndarray:
@@ -93,10 +80,6 @@ def recover_tilt(u: np.ndarray, eps: float = 1e-12) -> tuple[float, float, float
     if f < eps:
         return 0.0, 0.0, 0.0
     return f, math.asin(max(-1.0, min(1.0, pb / f))), math.atan2(pa, pc)
-
-
-def wrap_pi(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def angle_to_pwm(angle_rad: float) -> float:

@@ -26,7 +26,6 @@ from autopilot.app.physics_link import PhysicsLink, PhysicsLinkTimeout
 from autopilot.app.sensor_frame import StateLineError, parse_state
 from autopilot.commander.commander import Commander
 from autopilot.commander.full_pose import body_rates_from_euler
-from autopilot.control.attitude_math import euler_to_quat
 from autopilot.control.full_pose import FullPoseController, full_pose_config_from_params
 from autopilot.control.os4_controller import Os4Controller, os4_config_from_params
 from autopilot.estimation.truth import TruthEstimator
@@ -35,6 +34,7 @@ from autopilot.params.store import ParamStore, load_schema
 from autopilot.types import ActuatorCommand, SensorFrame
 from sitl.airframe import Airframe
 from sitl.geo import GeoOrigin
+from sitl.geometry import euler_to_quat
 
 log = logging.getLogger(__name__)
 

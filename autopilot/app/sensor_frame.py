@@ -23,7 +23,7 @@ def parse_state(d: dict, frame_count: int) -> SensorFrame:
         vel = _v3(d["velocity"])
         q = d.get("quaternion")
         if q is None:
-            from autopilot.control.attitude_math import euler_to_quat
+            from sitl.geometry import euler_to_quat
             q = euler_to_quat(*_v3(d["attitude"]))
         q = (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
         t = float(d["timestamp"])

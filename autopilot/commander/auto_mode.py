@@ -9,9 +9,9 @@ import math
 
 from autopilot.commander import geofence as gf
 from autopilot.commander import mission_exec as mx
-from autopilot.control.attitude_math import wrap_pi
 from autopilot.types import Setpoint, SetpointKind
 from autopilot.vehicle_api import CommandResult, CopterMode, MavResult
+from sitl.geometry import wrap_pi
 
 ACCEL_LEAD_S = 0.15           # jerk lead on the acceleration feed-forward (attitude loop lag)
 

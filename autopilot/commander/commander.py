@@ -30,15 +30,15 @@ from autopilot.commander.failsafe import FailsafeState
 from autopilot.commander.land_detector import LandDetector
 from autopilot.commander.prearm import POSITION_MODES, prearm_failures
 from autopilot.commander.trajectory import ShaperLimits, TargetShaper
-from autopilot.control.attitude_math import quat_to_euler, wrap_pi
 from autopilot.types import (Estimate, GpsSample, LandedState, SensorFrame, Setpoint,
                              SetpointKind, Vec3)
 from autopilot.vehicle_api import (CommandResult, CopterMode, MavResult, SensorHealth,
                                    VehicleStatus)
 from sitl.airframe import Airframe
 from sitl.geo import GeoOrigin, geodetic_to_ned, ned_to_geodetic
+from sitl.geometry import G, quat_to_euler, wrap_pi
+from sitl.geometry import finite as _finite
 
-G = 9.80665
 SUPPORTED_MODES = {CopterMode.STABILIZE, CopterMode.ALT_HOLD, CopterMode.LOITER,
                    CopterMode.POSHOLD, CopterMode.GUIDED, CopterMode.LAND, CopterMode.RTL,
                    CopterMode.BRAKE, CopterMode.AUTO}
@@ -68,10 +68,6 @@ def _sensor_health(fence_on: bool, breached: bool, have_frame: bool, have_baro: 
     if prearm_ok:
         healthy.add("PREARM_CHECK")
     return SensorHealth(frozenset(present), frozenset(present), frozenset(healthy))
-
-
-def _finite(*v) -> bool:
-    return all(isinstance(x, (int, float)) and math.isfinite(x) for x in v)
 
 
 class Commander(FullPoseMixin, FailsafeMixin, AutoMixin):

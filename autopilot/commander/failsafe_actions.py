@@ -12,13 +12,10 @@ from autopilot.commander import geofence as gf
 from autopilot.commander.failsafe import (BRAKE_LAND, LAND, RTL, TERMINATE, batt_action,
                                           fence_action)
 from autopilot.commander.prearm import POSITION_MODES
-from autopilot.control.attitude_math import quat_to_euler
 from autopilot.types import LandedState
 from autopilot.vehicle_api import CommandResult, CopterMode, MavResult
-
-
-def _finite(*v) -> bool:
-    return all(isinstance(x, (int, float)) and math.isfinite(x) for x in v)
+from sitl.geometry import finite as _finite
+from sitl.geometry import quat_to_euler
 
 
 class FailsafeMixin:

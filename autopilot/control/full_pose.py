@@ -25,11 +25,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.control.attitude_math import euler_to_quat, quat_to_euler, rotate_frd_to_ned
-from autopilot.control.position import G, body_drag_ned
-from autopilot.estimation.quat import quat_conj, quat_mul, rotate_ned_to_frd
+from autopilot.control.position import body_drag_ned
 from autopilot.types import Estimate, Setpoint, SetpointKind, Wrench
 from sitl.airframe import Airframe
+from sitl.geometry import (G, euler_to_quat, quat_conj, quat_mul, quat_to_euler, rotate_frd_to_ned,
+                           rotate_ned_to_frd)
 
 I_BAND_M = 1.0     # the position integrator runs only within this error of the target
 

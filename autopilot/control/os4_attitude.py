@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from autopilot.control.attitude_math import euler_rates, quat_to_euler, wrap_pi
+from sitl.geometry import euler_rates, quat_to_euler, wrap_pi
 
 
 @dataclass(frozen=True, slots=True)

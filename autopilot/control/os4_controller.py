@@ -10,10 +10,11 @@ import math
 from dataclasses import dataclass
 
 from autopilot.control.os4_attitude import Os4AttitudeGains, os4_attitude_torque
-from autopilot.control.position import (G, PositionGains, PositionState, body_drag_ned,
+from autopilot.control.position import (PositionGains, PositionState, body_drag_ned,
                                         commanded_accel, thrust_vector)
 from autopilot.types import Estimate, Setpoint, SetpointKind, Wrench
 from sitl.airframe import Airframe
+from sitl.geometry import G
 
 
 @dataclass(frozen=True, slots=True)

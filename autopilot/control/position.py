@@ -14,9 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.control.attitude_math import quat_to_euler
-
-G = 9.80665
+from sitl.geometry import G, quat_to_euler
 
 
 @dataclass(frozen=True, slots=True)

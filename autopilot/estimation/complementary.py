@@ -27,13 +27,12 @@ from __future__ import annotations
 import math
 from collections import deque
 
-from autopilot.control.attitude_math import euler_to_quat
 from autopilot.estimation.base import Estimator, param_or_default
-from autopilot.estimation.quat import rotation_tuple
 from autopilot.types import Estimate, SensorFrame
 from sitl.geo import GeoOrigin, geodetic_to_ned
-
-G = 9.80665
+from sitl.geometry import G, euler_to_quat
+from sitl.geometry import finite3 as _finite3
+from sitl.geometry import quat_to_rot as rotation_tuple
 
 # name -> default. Units: EST_ATT_KP, EST_MAG_KP [1/s]; EST_GYRO_KI [1/s^2]; EST_ACC_GATE [g];
 # EST_POS_TC, EST_VEL_TC, EST_BARO_TC [s]; EST_MAG_DEC [deg].
@@ -68,11 +67,6 @@ _HIST_LEN = 1024            # predicted-state history (frames); ~1 s at 1 kHz
 
 def _param(params, name: str) -> float:
     return param_or_default(params, name, DEFAULTS)
-
-
-def _finite3(v) -> bool:
-    s = v[0] + v[1] + v[2]
-    return s - s == 0.0     # False for NaN and +-inf
 
 
 class ComplementaryEstimator(Estimator):

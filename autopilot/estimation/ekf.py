@@ -47,8 +47,8 @@ from autopilot.estimation.base import Estimator, param_or_default
 from autopilot.estimation.complementary import DEFAULTS as COMPLEMENTARY_DEFAULTS
 from autopilot.types import Estimate, SensorFrame
 from sitl.geo import GeoOrigin, geodetic_to_ned
-
-G = 9.80665
+from sitl.geometry import G
+from sitl.geometry import finite3 as _finite3
 N = 18                      # error-state size
 
 # name -> default (the simulated os4 sensors, sitl/params/airframes/os4.yaml, are the reference: the
@@ -147,11 +147,6 @@ def _param(params, name: str) -> float:
 
 def _clamp(x, lo, hi):
     return lo if x < lo else hi if x > hi else x
-
-
-def _finite3(v) -> bool:
-    s = v[0] + v[1] + v[2]
-    return s - s == 0.0
 
 
 class EkfEstimator(Estimator):

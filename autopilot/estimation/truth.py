@@ -3,8 +3,7 @@ from __future__ import annotations
 
 from autopilot.estimation.base import Estimator
 from autopilot.types import Estimate, SensorFrame
-
-G = 9.80665
+from sitl.geometry import G
 
 
 class TruthEstimator(Estimator):

@@ -18,6 +18,7 @@ from autopilot.mavlink.frames import FrameError, degE7
 from autopilot.mavlink.telemetry import BUILDERS
 from autopilot.vehicle_api import CommandResult, CopterMode, MavResult
 from sitl.geo import GeoOrigin
+from sitl.geometry import finite as _finite
 
 DUPLICATE_WINDOW_S = 1.0
 _UNSUPPORTED_FRAME = getattr(M, "MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME", MavResult.DENIED)
@@ -58,10 +59,6 @@ class Outcome:
 
 def _nan(v) -> bool:
     return v != v
-
-
-def _finite(v) -> bool:
-    return isinstance(v, (int, float)) and math.isfinite(v)
 
 
 def _from_result(r: CommandResult, severity: int = SEV_WARNING) -> Outcome:

@@ -12,6 +12,7 @@ import struct
 from autopilot.mavlink.dialect import mavlink as M
 from autopilot.mavlink.telemetry import yaw_of
 from sitl.geo import geodetic_to_ned
+from sitl.geometry import finite as _finite
 
 MAX_RANGE_M = 200_000.0          # local tangent plane is meaningless beyond this
 ALT_LIMITS_M = (-1000.0, 50_000.0)
@@ -29,10 +30,6 @@ LOCAL_FRAMES = frozenset((M.MAV_FRAME_LOCAL_NED, M.MAV_FRAME_LOCAL_OFFSET_NED,
 
 class FrameError(ValueError):
     pass
-
-
-def _finite(*vals) -> bool:
-    return all(isinstance(v, (int, float)) and math.isfinite(v) for v in vals)
 
 
 def home_alt_amsl(status) -> float:

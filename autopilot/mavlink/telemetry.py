@@ -11,12 +11,12 @@ import time
 import zlib
 from dataclasses import dataclass, field
 
-from autopilot.control.attitude_math import quat_to_euler
 from autopilot.mavlink import standard_modes
 
 from autopilot.mavlink.dialect import mavlink as M
 from autopilot.types import SetpointKind
 from sitl.geo import ned_to_geodetic
+from sitl.geometry import quat_to_euler
 
 ARDUCOPTER_VERSION = (4, 5, 0)
 FIRMWARE_VERSION_TYPE_OFFICIAL = 255

@@ -44,7 +44,8 @@ import mujoco
 import numpy as np
 
 from sitl.airframe import Airframe
-from sitl.tilt_modules import TiltModuleSet, pwm_to_angle, wrap_pi
+from sitl.geometry import wrap_pi
+from sitl.tilt_modules import TiltModuleSet, pwm_to_angle
 from simbridge.model_builder import servo_gains
 
 

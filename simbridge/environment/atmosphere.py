@@ -1,10 +1,12 @@
 """ISA troposphere (ICAO 1993), valid to 11 km: temperature and pressure from altitude AMSL."""
 from __future__ import annotations
 
+from sitl.geometry import G
+
 T0_K = 288.15          # sea-level temperature
 P0_PA = 101325.0       # sea-level pressure
 LAPSE_K_M = 0.0065     # temperature lapse rate
-EXP = 9.80665 * 0.0289644 / (8.31446 * LAPSE_K_M)   # g M / (R L) = 5.2559
+EXP = G * 0.0289644 / (8.31446 * LAPSE_K_M)   # g M / (R L) = 5.2559
 
 
 def temperature_k(alt_m: float) -> float:

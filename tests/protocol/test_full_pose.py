@@ -11,7 +11,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from autopilot.control.attitude_math import euler_to_quat
+from sitl.geometry import euler_to_quat
 from autopilot.types import SetpointKind
 from autopilot.vehicle_api import CommandResult, CopterMode, MavResult
 from commander_harness import CommanderHarness

@@ -13,7 +13,7 @@ import pytest
 from autopilot.commander import mission_exec as mx
 from autopilot.commander.commander import Commander
 from autopilot.commander.full_pose import ATT_SLEW_RAD_S, propagate
-from autopilot.control.attitude_math import euler_to_quat, quat_to_euler
+from sitl.geometry import euler_to_quat, quat_to_euler
 from autopilot.mission.items import FRAME_GLOBAL_RELATIVE_ALT_INT, FRAME_MISSION, MissionItem
 from autopilot.mission.store import MissionStore
 from autopilot.params.store import ParamStore, load_schema
@@ -430,7 +430,7 @@ def test_streamed_attitude_is_propagated_with_its_rates():
     # body rates compose on the right: about the already-turned body axis
     q0 = (_m.cos(0.25), 0.0, 0.0, _m.sin(0.25))           # yawed 0.5 rad
     q1 = propagate(q0, (0.0, 0.4, 0.0), 1.0)
-    from autopilot.estimation.quat import quat_mul
+    from sitl.geometry import quat_mul
     expect = quat_mul(q0, (_m.cos(0.2), 0.0, _m.sin(0.2), 0.0))
     assert all(_m.isclose(a, b, abs_tol=1e-12) for a, b in zip(q1, expect))
     assert propagate(q0, None, 0.3) == q0 and propagate(q0, (0.0, 1.0, 0.0), 2.0) == q0

@@ -7,12 +7,11 @@ import time
 import pytest
 
 from autopilot.app.offline import OfflineLoop
-from autopilot.control.attitude_math import euler_to_quat
 from autopilot.estimation.ekf import DEFAULTS, PARAM_INFO, EkfEstimator
-from autopilot.estimation.quat import quat_angle_between, quat_conj, quat_mul
 from autopilot.types import SensorFrame
 from autopilot.vehicle_api import CopterMode
 from sitl.airframe import load_airframe
+from sitl.geometry import euler_to_quat, quat_angle_between, quat_conj, quat_mul
 from tests.unit.test_estimator_complementary import (ORIGIN, Sensors, all_finite, circle, constant_velocity,
                                           make_frames, static)
 

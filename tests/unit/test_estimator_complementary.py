@@ -8,12 +8,11 @@ from dataclasses import dataclass
 
 import pytest
 
-from autopilot.control.attitude_math import euler_to_quat, quat_to_euler, rotate_frd_to_ned
 from autopilot.estimation.complementary import DEFAULTS, ComplementaryEstimator
-from autopilot.estimation.quat import (quat_angle_between, quat_conj, quat_mul, quat_normalize,
-                                       rotate_ned_to_frd)
 from autopilot.types import Estimate, GpsSample, SensorFrame
 from sitl.geo import GeoOrigin, ned_to_geodetic
+from sitl.geometry import (euler_to_quat, quat_angle_between, quat_conj, quat_mul, quat_normalize,
+                           quat_to_euler, rotate_frd_to_ned, rotate_ned_to_frd)
 
 G = 9.80665
 ORIGIN = GeoOrigin(-35.363261, 149.165230, 584.0)

@@ -120,7 +120,7 @@ def test_streamed_velocity_stops_when_the_stream_is_lost():
 
 def test_attitude_target_tilts_and_holds_height():
     L, c, wall = _airborne()
-    from autopilot.control.attitude_math import euler_to_quat
+    from sitl.geometry import euler_to_quat
     z0 = L.frame.pos_ned_m[2]
     for _ in range(30):
         assert c.set_attitude_target(euler_to_quat(math.radians(10), 0.0, 0.0), 0.5).result == 0

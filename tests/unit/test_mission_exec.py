@@ -145,7 +145,7 @@ def test_biotetra_flies_the_example_attitude_mission():
     allocator, simbridge physics): DO_MOUNT_CONTROL sets the body attitude per waypoint."""
     import sys
     from pathlib import Path
-    from autopilot.control.attitude_math import quat_to_euler
+    from sitl.geometry import quat_to_euler
     repo = Path(__file__).resolve().parents[2]
     sys.path.insert(0, str(repo / "gcs_scripts"))
     from plan_files import read_any

@@ -5,7 +5,7 @@ import pytest
 
 from autopilot.allocation.fixed_rotor_mixer import FixedRotorMixer
 from autopilot.app.offline import OfflineLoop
-from autopilot.control.attitude_math import euler_to_quat, quat_to_euler
+from sitl.geometry import euler_to_quat, quat_to_euler
 from autopilot.control.os4_attitude import os4_lyapunov
 from autopilot.control.os4_controller import Os4Controller, os4_config_from_params
 from autopilot.estimation.truth import TruthEstimator
@@ -158,7 +158,7 @@ def test_drag_feed_forward_of_eq7_arrives_without_offset():
 def test_controller_drag_model_matches_the_physics():
     from autopilot.control.position import body_drag_ned
     from simbridge.aero.drag import body_drag
-    from autopilot.control.attitude_math import rotate_frd_to_ned
+    from sitl.geometry import rotate_frd_to_ned
     q = euler_to_quat(0.1, -0.2, 0.7)
     v_ned = (4.0, -2.0, 1.0)
     c = (0.01, 0.02, 0.03)

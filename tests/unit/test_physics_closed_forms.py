@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from sitl.airframe import load_airframe
+from sitl.geometry import G, quat_to_rot
 from simbridge.actuators import RotorSet
-from simbridge.frames import quat_to_rot
-from simbridge.model_builder import G, start_height_m
+from simbridge.model_builder import start_height_m
 from simbridge.simulator import Simulator
 
 RATE = 250

@@ -9,11 +9,12 @@ import pytest
 
 from sitl.airframe import load_airframe
 from sitl.geo import DEFAULT_HOME, geodetic_to_ned
+from sitl.geometry import G
 from sitl.jsonlink import encode_state
 from simbridge.environment import atmosphere
 from simbridge.environment.magfield import CANBERRA_NED_GAUSS
 from simbridge.environment.wind import WindConfig
-from simbridge.model_builder import G, start_height_m
+from simbridge.model_builder import start_height_m
 from simbridge.simulator import Simulator
 
 RATE = 250

@@ -5,12 +5,11 @@ import math
 import pytest
 
 from autopilot.app.offline import OfflineLoop
-from autopilot.control.attitude_math import euler_to_quat
-from autopilot.estimation.quat import quat_angle_between
 from autopilot.mavlink.dialect import mavlink as M
 from autopilot.mavlink.telemetry import BUILDERS, Identity
 from autopilot.vehicle_api import MavResult
 from sitl.airframe import load_airframe
+from sitl.geometry import euler_to_quat, quat_angle_between
 
 ATT, POS = M.MAVLINK_MSG_ID_ATTITUDE_TARGET, M.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED
 ORIGIN = M.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN
