@@ -4,7 +4,8 @@ The wheel is built once from a clean copy of the checkout (`pip wheel .`, what `
 does) and installed with --no-deps into a fresh venv that sees the dependencies already
 installed here through a .pth file. A .pth adds plain directories: the .pth files inside them
 (an editable install's import finder) are not run, so the venv imports `sitl`, `autopilot` and
-`simbridge` from the wheel only, and the test checks that it does.
+`simbridge` from the wheel only, and the test checks that it does. The first two tests are quick
+checks of the installed files; the flight is the SITL-marked one.
 """
 from __future__ import annotations
 
@@ -15,13 +16,12 @@ import site
 import subprocess
 import sys
 import sysconfig
+import tomllib
 from pathlib import Path
 
 import pytest
 
 from tests.sitl.conftest import REPO, Gcs, free_udp_port, next_instance
-
-pytestmark = pytest.mark.sitl
 
 _NOT_SHIPPED = shutil.ignore_patterns(".git", "tests", "sitl-state", "build", "*.egg-info",
                                       "__pycache__", ".venv*", ".pytest_cache", "bench-out")
@@ -48,6 +48,7 @@ def _clean_env() -> dict[str, str]:
 
 @pytest.fixture(scope="module")
 def venv(tmp_path_factory) -> Path:
+    """A fresh venv with the wheel of this checkout installed (not editable)."""
     tmp = tmp_path_factory.mktemp("install")
     src = tmp / "src"
     shutil.copytree(REPO, src, ignore=_NOT_SHIPPED)
@@ -93,9 +94,10 @@ def test_installed_package_loads_airframes_and_schema_from_anywhere(venv, tmp_pa
 
 
 def test_installed_console_scripts_have_version(venv, tmp_path):
+    ver = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["version"]
     for prog in ("sitl", "autopilot", "simbridge"):
         r = _run(venv, tmp_path, prog, "--version")
-        assert r.returncode == 0 and r.stdout.strip() == f"{prog} (pysitl) 0.1.0", r.stdout + r.stderr
+        assert r.returncode == 0 and r.stdout.strip() == f"{prog} (pysitl) {ver}", r.stdout + r.stderr
 
 
 def fly_guided_takeoff(gcs_port: int, alt_m: float = 3.0) -> None:
@@ -110,6 +112,7 @@ def fly_guided_takeoff(gcs_port: int, alt_m: float = 3.0) -> None:
         g.close()
 
 
+@pytest.mark.sitl
 def test_installed_sitl_boots_and_flies_from_outside_the_checkout(venv, tmp_path):
     run_dir = tmp_path / "anywhere"
     run_dir.mkdir()
