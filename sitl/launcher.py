@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import shlex
 import signal
 import subprocess
 import sys
@@ -151,6 +152,8 @@ def main(argv=None) -> int:
         nonlocal stopping
         stopping = True
 
+    log.debug("simbridge: %s", shlex.join(sim_cmd))
+    log.debug("autopilot: %s", shlex.join(ap_cmd))
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     env = dict(os.environ)
