@@ -1,4 +1,5 @@
 """Where airframes are found: the shipped package data, $SITL_PARAMS_DIR, a path, `inherit:`."""
+import os
 from pathlib import Path
 
 import pytest
@@ -31,7 +32,7 @@ def test_sitl_params_dir_adds_a_users_airframes_before_the_shipped(tmp_path, mon
     b.mkdir()
     _write(a / "mine.yaml", "inherit: os4\nmass_kg: 0.6\n")
     _write(b / "os4.yaml", "inherit: os4x\nname: os4\n")        # replaces the shipped os4
-    monkeypatch.setenv("SITL_PARAMS_DIR", f"{a}:{b}")
+    monkeypatch.setenv("SITL_PARAMS_DIR", f"{a}{os.pathsep}{b}")
     assert airframe_dirs() == [a, b, AIRFRAMES_DIR]
     assert {"mine"} | SHIPPED <= set(available_airframes())
     mine = load_airframe("mine")
