@@ -21,7 +21,8 @@ import argparse
 import math
 import sys
 
-from omni_link import Fail, add_common_args, connect, plt_or_none, save_figure
+from gcs_scripts import omni_link as omni
+from gcs_scripts.omni_link import Fail, add_common_args, connect, plt_or_none, save_figure
 
 WX, WY, AX, AY, Z = 0.135, 0.27, 0.5, 0.7, 1.0
 
@@ -45,27 +46,28 @@ def main(argv=None) -> int:
         return 1
     rec = []                       # (t, pos, desired)
     try:
-        home, start = v.start(args.estimator, Z)
-        v.hold(3.0, start)
-        t0 = v.t_boot
+        home, start = omni.start(v, args.estimator, Z)
+        omni.hold(v, 3.0, start)
+        t0 = v.t_sim
         duration = args.periods * 2 * math.pi / WX
         level = (1.0, 0.0, 0.0, 0.0)
 
-        def on_position(t, pos):
+        def on_pos(t, pos):
             s = t - t0
             if s < 0 or s > duration:
                 return
             (n, e), (vn, ve), (an, ae) = eight(s)
             desired = (start[0] + n, start[1] + e, start[2])
             rec.append((s, pos, desired))
-            v.send_pva(t, desired, (vn, ve, 0.0), (an, ae, 0.0))
-            v.send_attitude(t, level)
-        v.on_position = on_position
+            v.send_position_target(desired, (vn, ve, 0.0), (an, ae, 0.0), t_sim=t)
+            v.send_attitude_target(level, t_sim=t)
+        listener = omni.on_position(on_pos)
+        v.listeners.append(listener)
         print(f"  flying {args.periods:g} period(s) of the 8 ({duration:.1f} s)")
-        v.send_pva(t0, start, (AX * WX, -AY * WY, 0.0), (0.0, 0.0, 0.0))
-        v.wait("the 8", lambda: v.t_boot - t0 > duration, duration + 30)
-        v.on_position = None
-        v.hold(2.0, start)
+        v.send_position_target(start, (AX * WX, -AY * WY, 0.0), (0.0, 0.0, 0.0), t_sim=t0)
+        v.wait(lambda: v.t_sim - t0 > duration, "the 8", sim_s=duration + 30)
+        v.listeners.remove(listener)
+        omni.hold(v, 2.0, start)
         print(f"  landed and disarmed {v.land():.1f} s after LAND")
     except Fail as exc:
         print(f"FAIL: {exc}")

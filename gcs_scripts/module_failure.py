@@ -17,7 +17,8 @@ import argparse
 import math
 import sys
 
-from omni_link import MAV, Fail, add_common_args, connect, plt_or_none, save_figure
+from gcs_scripts import omni_link as omni
+from gcs_scripts.omni_link import MAV, Fail, add_common_args, connect, plt_or_none, save_figure
 
 FAILURE_UNIT_SYSTEM_MOTOR = 101
 FAILURE_TYPE_OFF = 1
@@ -36,20 +37,20 @@ def main(argv=None) -> int:
     if v is None:
         return 1
     try:
-        home, hold = v.start(args.estimator, args.alt,
+        home, hold = omni.start(v, args.estimator, args.alt,
                              {"SIM_FAULT_ENABLE": (1, MAV.MAV_PARAM_TYPE_INT8)})
-        v.hold(args.before, hold)
-        t_fail = v.t_boot
+        omni.hold(v, args.before, hold)
+        t_fail = v.t_sim
         v.command(MAV.MAV_CMD_INJECT_FAILURE, FAILURE_UNIT_SYSTEM_MOTOR, FAILURE_TYPE_OFF,
                   args.module)
         print(f"  motor of module {args.module} failed at t = {t_fail:.1f} s")
-        v.hold(args.after, hold)
+        omni.hold(v, args.after, hold)
         after = [(t - t_fail, math.dist((n, e, d), hold)) for t, n, e, d in v.track
                  if t >= t_fail]
         dev = max(e for _, e in after)
         print(f"  kept station within {dev:.3f} m for {args.after:g} s after the failure")
         t_land = v.land()
-        touchdown = math.dist(v.pos[:2], hold[:2])
+        touchdown = math.dist(v.pos()[:2], hold[:2])
         print(f"  landed and disarmed {t_land:.1f} s after LAND, {touchdown:.2f} m from the point")
     except Fail as exc:
         print(f"FAIL: {exc}")

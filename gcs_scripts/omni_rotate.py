@@ -17,7 +17,9 @@ import argparse
 import math
 import sys
 
-from omni_link import Fail, add_common_args, connect, plt_or_none, quat_angle, quat_mul, save_figure
+from gcs_scripts import omni_link as omni
+from gcs_scripts.omni_link import (Fail, add_common_args, connect, plt_or_none, quat_angle, quat_mul,
+                                   save_figure)
 
 
 def profile(s: float, duration: float) -> tuple[float, float]:
@@ -38,27 +40,28 @@ def main(argv=None) -> int:
         return 1
     rec = []                      # (s, pos, q_target)
     try:
-        home, hold = v.start(args.estimator, args.alt)
-        v.hold(3.0, hold)
-        q0 = v.q
+        home, hold = omni.start(v, args.estimator, args.alt)
+        omni.hold(v, 3.0, hold)
+        q0 = v.attitude_q()
         yaw = math.atan2(2 * (q0[0] * q0[3] + q0[1] * q0[2]), 1 - 2 * (q0[2] ** 2 + q0[3] ** 2))
         q_yaw = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
-        t0 = v.t_boot
+        t0 = v.t_sim
         end = args.duration + 3.0
 
-        def on_position(t, pos):
+        def on_pos(t, pos):
             s = t - t0
             if s < 0 or s > end:
                 return
             ang, rate = profile(s, args.duration)
             q = quat_mul(q_yaw, (math.cos(ang / 2), 0.0, math.sin(ang / 2), 0.0))
             rec.append((s, pos, q))
-            v.send_pva(t, hold, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-            v.send_attitude(t, q, (0.0, rate, 0.0))
-        v.on_position = on_position
+            v.send_position_target(hold, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), t_sim=t)
+            v.send_attitude_target(q, (0.0, rate, 0.0), t_sim=t)
+        listener = omni.on_position(on_pos)
+        v.listeners.append(listener)
         print(f"  turning 360 deg about body Y in {args.duration:g} s")
-        v.wait("the turn", lambda: v.t_boot - t0 > end, end + 30)
-        v.on_position = None
+        v.wait(lambda: v.t_sim - t0 > end, "the turn", sim_s=end + 30)
+        v.listeners.remove(listener)
         print(f"  landed and disarmed {v.land():.1f} s after LAND")
     except Fail as exc:
         print(f"FAIL: {exc}")

@@ -16,140 +16,15 @@ Exit status: 0 success, 1 something rejected or missing, 2 no vehicle / bad argu
 from __future__ import annotations
 
 import argparse
-import os
-import struct
 import sys
 import time
 
-os.environ.setdefault("MAVLINK20", "1")
-from pymavlink import mavutil  # noqa: E402
-
-from autopilot.params import files  # noqa: E402
-
-M = mavutil.mavlink
+from autopilot.params import files
+from gcs_scripts.client import NoHeartbeat, Vehicle, param_name
 
 
-def _name(pid) -> str:
-    if isinstance(pid, bytes):
-        pid = pid.decode("ascii", errors="replace")
-    return str(pid).split("\0", 1)[0]
-
-
-def _f32(v: float) -> float:
-    return struct.unpack("<f", struct.pack("<f", float(v)))[0]
-
-
-class ParamClient:
-    def __init__(self, url: str, timeout: float = 10.0, source_system: int = 254):
-        self.m = mavutil.mavlink_connection(url, source_system=source_system,
-                                            source_component=190)
-        self.timeout = timeout
-        self.texts: list[str] = []
-        deadline = time.monotonic() + timeout
-        hb = None
-        while hb is None and time.monotonic() < deadline:
-            self.m.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-            hb = self.m.wait_heartbeat(timeout=0.5)
-        if hb is None:
-            raise TimeoutError(f"no heartbeat on {url} within {timeout:g} s")
-        self.sysid = self.m.target_system
-        self.compid = 1
-
-    def _recv(self, types, timeout):
-        m = self.m.recv_match(type=list(types) + ["STATUSTEXT"], blocking=True, timeout=timeout)
-        if m is not None and m.get_type() == "STATUSTEXT":
-            self.texts.append(_name(m.text))
-            return m
-        return m
-
-    # -- single parameters -----------------------------------------------------------------------
-    def get(self, name: str, retries: int = 3):
-        """PARAM_VALUE for `name` or None (unknown / no answer)."""
-        for _ in range(retries):
-            self.m.mav.param_request_read_send(self.sysid, self.compid, name.encode(), -1)
-            deadline = time.monotonic() + 1.0
-            while time.monotonic() < deadline:
-                m = self._recv(("PARAM_VALUE", "PARAM_ERROR"), deadline - time.monotonic())
-                if m is None:
-                    break
-                t = m.get_type()
-                if t == "PARAM_VALUE" and _name(m.param_id) == name:
-                    return m
-                if t == "PARAM_ERROR" and _name(m.param_id) == name:
-                    return None
-        return None
-
-    def set(self, name: str, value: float, ptype: int = M.MAV_PARAM_TYPE_REAL32,
-            retries: int = 3):
-        """(accepted, PARAM_VALUE or None, reasons). Accepted: the answer carries our value."""
-        self.texts.clear()
-        for _ in range(retries):
-            self.m.mav.param_set_send(self.sysid, self.compid, name.encode(), float(value), ptype)
-            deadline = time.monotonic() + 1.0
-            answer = None
-            while time.monotonic() < deadline:
-                m = self._recv(("PARAM_VALUE", "PARAM_ERROR"), deadline - time.monotonic())
-                if m is None:
-                    break
-                t = m.get_type()
-                if t == "PARAM_ERROR" and _name(m.param_id) == name:
-                    self._drain(0.2)
-                    return False, None, self._reasons(name) or [f"{name}: no such parameter"]
-                if t == "PARAM_VALUE" and _name(m.param_id) == name:
-                    answer = m
-                    break
-            if answer is not None:
-                ok = _f32(answer.param_value) == _f32(value)
-                if not ok:
-                    self._drain(0.2)                  # a rejection's STATUSTEXT follows at once
-                return ok, answer, self._reasons(name)
-        return False, None, ["no PARAM_VALUE answer"]
-
-    def _drain(self, dt: float) -> None:
-        deadline = time.monotonic() + dt
-        while time.monotonic() < deadline:
-            if self._recv(("STATUSTEXT",), deadline - time.monotonic()) is None:
-                break
-
-    def _reasons(self, name: str) -> list[str]:
-        return [t for t in self.texts if name in t]
-
-    # -- everything --------------------------------------------------------------------------
-    def fetch_all(self, timeout: float | None = None, silence: float = 0.3, chunk: int = 10):
-        """{index: PARAM_VALUE} for every index 0..count-1, and count (None if none arrived)."""
-        timeout = self.timeout if timeout is None else timeout
-        got: dict[int, object] = {}
-        count = None
-        self.m.mav.param_request_list_send(self.sysid, self.compid)
-        t_list = last_rx = time.monotonic()
-        deadline = t_list + timeout
-        while time.monotonic() < deadline:
-            m = self.m.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.02)
-            now = time.monotonic()
-            if m is not None:
-                if m.get_srcSystem() != self.sysid or m.get_srcComponent() != self.compid:
-                    continue
-                last_rx = now
-                if m.param_index < m.param_count:
-                    count = m.param_count
-                    got[m.param_index] = m
-                    if len(got) >= count:
-                        break
-                continue
-            if count is None:
-                if now - t_list > 1.0:                    # the list request itself was lost
-                    self.m.mav.param_request_list_send(self.sysid, self.compid)
-                    t_list = now
-            elif now - last_rx > silence:
-                missing = [i for i in range(count) if i not in got][:chunk]
-                for i in missing:
-                    self.m.mav.param_request_read_send(self.sysid, self.compid, b"", i)
-                last_rx = now
-        return got, count
-
-
-def cmd_get(pc: ParamClient, a) -> int:
-    m = pc.get(a.name)
+def cmd_get(pc: Vehicle, a) -> int:
+    m = pc.get_param(a.name)
     if m is None:
         print(f"{a.name}: unknown or no answer", file=sys.stderr)
         return 1
@@ -158,8 +33,9 @@ def cmd_get(pc: ParamClient, a) -> int:
     return 0
 
 
-def cmd_set(pc: ParamClient, a) -> int:
-    ok, pv, reasons = pc.set(a.name, a.value)
+def cmd_set(pc: Vehicle, a) -> int:
+    r = pc.param_set(a.name, a.value)
+    ok, pv, reasons = r.accepted, r.value, r.reasons
     if pv is not None:
         print(f"PARAM_VALUE {a.name} = {pv.param_value:g} (type {pv.param_type})")
     for r in reasons:
@@ -170,14 +46,14 @@ def cmd_set(pc: ParamClient, a) -> int:
     return 0
 
 
-def cmd_export(pc: ParamClient, a) -> int:
+def cmd_export(pc: Vehicle, a) -> int:
     t0 = time.monotonic()
-    got, count = pc.fetch_all(a.timeout)
+    got, count = pc.fetch_all_params(a.timeout)
     dt = time.monotonic() - t0
     if count is None:
         print("no parameters received", file=sys.stderr)
         return 1
-    items = [(_name(m.param_id), m.param_value, m.param_type) for m in got.values()]
+    items = [(param_name(m.param_id), m.param_value, m.param_type) for m in got.values()]
     text = files.export(items, a.format, **({"sysid": pc.sysid} if a.format == "qgc" else {}))
     with open(a.file, "w") as f:
         f.write(text)
@@ -185,13 +61,14 @@ def cmd_export(pc: ParamClient, a) -> int:
     return 0 if len(got) == count else 1
 
 
-def cmd_import(pc: ParamClient, a) -> int:
+def cmd_import(pc: Vehicle, a) -> int:
     pf = files.read_file(a.file)
     for e in pf.errors:
         print(f"{a.file}: {e}", file=sys.stderr)
     failed = []
     for name, value in pf.values.items():
-        ok, pv, reasons = pc.set(name, value)
+        r = pc.param_set(name, value)
+        ok, pv, reasons = r.accepted, r.value, r.reasons
         if not ok:
             failed.append(name)
             why = "; ".join(reasons) or (f"vehicle kept {pv.param_value:g}" if pv else "no answer")
@@ -218,8 +95,9 @@ def main(argv=None) -> int:
     i.add_argument("file")
     a = ap.parse_args(argv)
     try:
-        pc = ParamClient(a.connect, a.timeout)
-    except (TimeoutError, OSError) as exc:
+        pc = Vehicle(a.connect)
+        pc.connect(timeout=a.timeout, announce=True)
+    except (NoHeartbeat, OSError) as exc:
         print(f"params: {exc}", file=sys.stderr)
         return 2
     return {"get": cmd_get, "set": cmd_set, "export": cmd_export, "import": cmd_import}[a.cmd](pc, a)

@@ -16,8 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from autopilot.logs.flight_log import export_csv, read_flight_log  # noqa: E402
+from autopilot.logs.flight_log import export_csv, read_flight_log
 
 POSITION = 3
 

@@ -1,20 +1,21 @@
 """Fixtures for the real-client tests (MAVSDK-Python, MAVProxy): each test gets its own `sitl`
-subprocess (instances 60..99) with one link per client plus one for a passive pymavlink observer
-that provides sim time and an independent view of the vehicle."""
+subprocess (sitl.testing: a free instance) with one link per client plus one for a passive
+pymavlink observer (the ground-station client) that provides sim time and an independent view of the vehicle."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
 import pytest
 
-from tests.clients.helpers import (MavProxy, Observer, Sitl, free_udp_port, mavproxy_script,
-                                   wait_for)
+from gcs_scripts.client import Vehicle
+from sitl.testing import SitlProcess, free_udp_port
+from tests.clients.helpers import MavProxy, mavproxy_script, observer, wait_for
 
 
 @dataclass
 class Rig:
-    sitl: Sitl
-    obs: Observer
+    sitl: SitlProcess
+    obs: Vehicle
     client_port: int
     extras: dict = field(default_factory=dict)
 
@@ -32,11 +33,12 @@ def rig_factory(tmp_path):
 
     def make(speedup: float = 0, extra=()) -> Rig:
         client_port, obs_port = free_udp_port(), free_udp_port()
-        obs = Observer(obs_port)               # bind before sitl starts sending
-        sitl = Sitl(tmp_path, [client_port, obs_port], speedup=speedup, extra=extra)
+        obs = observer(obs_port)               # bind before sitl starts sending
+        sitl = SitlProcess(tmp_path, links=[client_port, obs_port], speedup=speedup,
+                           extra=extra)
         rig = Rig(sitl, obs, client_port)
         rigs.append(rig)
-        obs.connect(timeout=60, sitl=sitl)
+        obs.connect(timeout=60, process=sitl)
         return rig
 
     yield make
@@ -45,7 +47,7 @@ def rig_factory(tmp_path):
             r.obs.close()
         except Exception:
             pass
-        if r.sitl.proc.poll() is None:
+        if r.sitl.running():
             r.sitl.stop()
 
 

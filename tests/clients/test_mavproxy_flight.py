@@ -43,7 +43,7 @@ def test_mavproxy_modes_arm_takeoff_and_land(rig_factory, mavproxy_factory):
     wait_for(lambda: abs(obs.rel_alt() - 5.0) < 0.3
              and obs.landed_state() == M.MAV_LANDED_STATE_IN_AIR,
              "relative altitude 5 m (observer)", obs=obs, sim_s=40, wall_s=60)
-    wait_for(lambda: abs(-obs.ned()[2] - 5.0) < 0.3, "LOCAL_POSITION_NED z", obs=obs, sim_s=5)
+    wait_for(lambda: abs(-obs.pos()[2] - 5.0) < 0.3, "LOCAL_POSITION_NED z", obs=obs, sim_s=5)
 
     mark = mp.send("mode LAND")
     mp.expect(r"^Mode LAND$", mark)

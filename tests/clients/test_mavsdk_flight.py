@@ -54,7 +54,7 @@ def test_takeoff_goto_location_and_return_to_launch(drone):
     drone.param.set_param_float("RTL_ALT", 800.0)
     drone.param.set_param_int("RTL_LOIT_TIME", 1000)
     drone.obs.pump()
-    home_n, home_e, _ = drone.obs.ned()
+    home_n, home_e, _ = drone.obs.pos()
     drone.action.set_takeoff_altitude(5.0)
     assert drone.action.get_takeoff_altitude() == pytest.approx(5.0)
     drone.action.arm()
@@ -76,7 +76,7 @@ def test_takeoff_goto_location_and_return_to_launch(drone):
         return (horiz_dist_m(lat, lon, p.latitude_deg, p.longitude_deg) < 1.0
                 and abs(p.absolute_altitude_m - amsl) < 1.0)
     drone.wait(arrived, "goto_location arrival within 1 m", sim_s=60)
-    n, e, _ = drone.obs.ned()
+    n, e, _ = drone.obs.pos()
     assert math.hypot(n - home_n - 20.0, e - home_e - 10.0) < 1.5   # LOCAL_POSITION_NED agrees
 
     drone.action.return_to_launch()
@@ -124,7 +124,7 @@ def test_offboard_position_ned_moves_10_m_and_stops_in_hold(drone):
         return math.dist((p.north_m, p.east_m, p.down_m), target) < 1.0
     drone.wait(arrived, "offboard arrival within 1 m", sim_s=40)
     # the vehicle's own LOCAL_POSITION_NED agrees, and it stays there
-    drone.wait(lambda: math.dist(drone.obs.ned(), target) < 0.3, "settled on target", sim_s=20)
+    drone.wait(lambda: math.dist(drone.obs.pos(), target) < 0.3, "settled on target", sim_s=20)
 
     off.stop()
     assert not off.is_active()
@@ -134,7 +134,7 @@ def test_offboard_position_ned_moves_10_m_and_stops_in_hold(drone):
     # (the observer listens on another link: its heartbeat may arrive a moment after MAVSDK's)
     drone.wait(lambda: drone.obs.mode() in (COPTER_BRAKE, COPTER_LOITER), "BRAKE/LOITER seen by"
                " the observer", wall_s=5)
-    drone.wait(lambda: math.dist(drone.obs.ned(), target) < 1.0, "holding position", sim_s=3)
+    drone.wait(lambda: math.dist(drone.obs.pos(), target) < 1.0, "holding position", sim_s=3)
     drone.action.land()
     drone.wait(lambda: _on_ground_disarmed(drone), "landed", sim_s=60)
     assert drone.rig.stop() == 0

@@ -409,12 +409,10 @@ def test_mission_attitude_item_legacy_upload_biotetra(tmp_path):
 @pytest.mark.parametrize("airframe, result", [("biotetra", M.MAV_MISSION_ACCEPTED),
                                               ("os4", M.MAV_MISSION_UNSUPPORTED)])
 def test_example_attitude_missions_upload(tmp_path, name, airframe, result):
-    import sys
     from pathlib import Path
     from autopilot.mission.items import MissionItem
+    from gcs_scripts.plan_files import read_any
     repo = Path(__file__).resolve().parents[2]
-    sys.path.insert(0, str(repo / "gcs_scripts"))
-    from plan_files import read_any
     plan = read_any(repo / "gcs_scripts" / "examples" / name)[0]
     items = [MissionItem(i.seq, i.frame, i.command, i.current, i.autocontinue, *i.params, i.x,
                          i.y, i.z) for i in plan]

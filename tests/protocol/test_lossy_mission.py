@@ -1,16 +1,12 @@
 """A 50-item mission up and down through a proxy that drops 25 % of datagrams both ways."""
 from __future__ import annotations
 
-import sys
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
-
-from lossy_proxy import LossyProxy  # noqa: E402
-from gcs_harness import connect  # noqa: E402
-from test_mission_helpers import (M, MissionHarness, download, payload_u32,  # noqa: E402
-                                  same_item, sample_fence, sample_mission, upload)
+from gcs_harness import connect
+from test_mission_helpers import (M, MissionHarness, download, payload_u32, same_item,
+                                  sample_fence, sample_mission, upload)
+from tests.tools.lossy_proxy import LossyProxy
 
 
 def _client_via(proxy):

@@ -6,7 +6,6 @@ import random
 import select
 import socket
 import struct
-import sys
 import threading
 import time
 from pathlib import Path
@@ -69,9 +68,7 @@ def _proxy(target_port):
     """The team's tests/tools/lossy_proxy.py when it is there, else the tiny one above."""
     tools = Path(__file__).resolve().parents[1] / "tools"
     if (tools / "lossy_proxy.py").exists():
-        if str(tools) not in sys.path:
-            sys.path.insert(0, str(tools))
-        from lossy_proxy import LossyProxy
+        from tests.tools.lossy_proxy import LossyProxy
         return LossyProxy(("127.0.0.1", target_port), drop=DROP, seed=1)
     return TinyLossyProxy(target_port)
 

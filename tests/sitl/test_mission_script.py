@@ -29,8 +29,7 @@ def test_mission_script_flies_the_plan(tmp_path, plan):
 
 
 def test_plan_file_parsers(tmp_path):
-    sys.path.insert(0, str(REPO / "gcs_scripts"))
-    from plan_files import PlanFileError, read_any, read_wpl, write_wpl
+    from gcs_scripts.plan_files import PlanFileError, read_any, read_wpl, write_wpl
     items = read_any(REPO / "gcs_scripts" / "examples" / "triangle.waypoints")[0]
     assert [i.command for i in items] == [16, 22, 16, 16, 21]
     assert read_wpl(write_wpl(items)) == items

@@ -1,7 +1,6 @@
 """A lossy UDP proxy for protocol tests (missions, parameters, anything datagram-based).
 
-    import sys; sys.path.insert(0, "<repo>/tests/tools")     # tests/tools is not a package
-    from lossy_proxy import LossyProxy
+    from tests.tools.lossy_proxy import LossyProxy
 
     with LossyProxy(("127.0.0.1", vehicle_port), drop=0.25, seed=1) as proxy:
         client = mavutil.mavlink_connection(f"udpout:127.0.0.1:{proxy.port}")

@@ -143,12 +143,10 @@ def test_set_current_and_bad_requests(loop):
 def test_biotetra_flies_the_example_attitude_mission():
     """gcs_scripts/examples/biotetra_attitude.plan in closed loop (full-pose controller, tilt
     allocator, simbridge physics): DO_MOUNT_CONTROL sets the body attitude per waypoint."""
-    import sys
     from pathlib import Path
     from autopilot.control.attitude_math import quat_to_euler
+    from gcs_scripts.plan_files import read_any
     repo = Path(__file__).resolve().parents[2]
-    sys.path.insert(0, str(repo / "gcs_scripts"))
-    from plan_files import read_any
     plan = read_any(repo / "gcs_scripts" / "examples" / "biotetra_attitude.plan")[0]
     L = OfflineLoop(load_airframe("biotetra"))
     L.run_for(0.5)
