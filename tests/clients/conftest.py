@@ -1,6 +1,7 @@
 """Fixtures for the real-client tests (MAVSDK-Python, MAVProxy): each test gets its own `sitl`
 subprocess (sitl.testing: a free instance) with one link per client plus one for a passive
-pymavlink observer (the ground-station client) that provides sim time and an independent view of the vehicle."""
+pymavlink observer (the ground-station client) that provides sim time and an independent view
+of the vehicle."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field

@@ -31,3 +31,21 @@ def test_takeoff_hover_fly_land(tmp_path, speedup, estimator, tolerance):
         assert "landed and disarmed" in r.stdout
     finally:
         assert s.stop() == 0
+
+
+def test_twice_on_one_sitl(tmp_path):
+    """Issue #17 item 1: after the first run lands, the vehicle is in LAND (pre-arm fails there:
+    "Mode not armable"); the second run switches to GUIDED first and flies again."""
+    s = Sitl(tmp_path, speedup=0)
+    try:
+        for run in (1, 2):
+            r = subprocess.run([sys.executable, "-m", "gcs_scripts.takeoff_land",
+                                "--connect", f"udpin:127.0.0.1:{s.gcs_port}", "--alt", "5",
+                                "--hold", "3", "--distance", "5"],
+                               capture_output=True, text=True, timeout=240, cwd=REPO)
+            print(f"run {run}:", r.stdout)
+            assert r.returncode == 0, f"run {run}: " + r.stdout + r.stderr + s.output()
+            assert "PASS: hover error" in r.stdout
+            assert "landed and disarmed" in r.stdout
+    finally:
+        assert s.stop() == 0
