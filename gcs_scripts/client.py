@@ -40,6 +40,7 @@ MASK_PVA = 0b110000000000             # position + velocity + acceleration, no y
 # SET_ATTITUDE_TARGET: bit 6 throttle ignored, bits 0-2 body rates ignored
 ATT_IGNORE_RATES_THRUST = 0b01000111
 ATT_IGNORE_THRUST = 0b01000000
+FORCE_DISARM = 21196                  # MAV_CMD_COMPONENT_ARM_DISARM param2: disarm even in flight
 
 
 class ClientError(RuntimeError):
@@ -433,7 +434,7 @@ class Vehicle:
         self.wait(self.armed, what="armed", sim_s=sim_s)
 
     def disarm(self, force: bool = False, sim_s: float = 5.0) -> None:
-        self._command(M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 21196 if force else 0)
+        self._command(M.MAV_CMD_COMPONENT_ARM_DISARM, 0, FORCE_DISARM if force else 0)
         self.wait(lambda: not self.armed(), what="disarmed", sim_s=sim_s)
 
     def takeoff(self, alt: float, sim_s: float = 40.0, tol: float = 0.3) -> None:

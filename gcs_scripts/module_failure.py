@@ -20,9 +20,6 @@ import sys
 from gcs_scripts import omni_link as omni
 from gcs_scripts.omni_link import MAV, Fail, add_common_args, connect, plt_or_none, save_figure
 
-FAILURE_UNIT_SYSTEM_MOTOR = 101
-FAILURE_TYPE_OFF = 1
-
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -41,7 +38,7 @@ def main(argv=None) -> int:
                              {"SIM_FAULT_ENABLE": (1, MAV.MAV_PARAM_TYPE_INT8)})
         omni.hold(v, args.before, hold)
         t_fail = v.t_sim
-        v.command(MAV.MAV_CMD_INJECT_FAILURE, FAILURE_UNIT_SYSTEM_MOTOR, FAILURE_TYPE_OFF,
+        v.command(MAV.MAV_CMD_INJECT_FAILURE, MAV.FAILURE_UNIT_SYSTEM_MOTOR, MAV.FAILURE_TYPE_OFF,
                   args.module)
         print(f"  motor of module {args.module} failed at t = {t_fail:.1f} s")
         omni.hold(v, args.after, hold)

@@ -18,8 +18,8 @@ import math
 import sys
 
 from gcs_scripts import omni_link as omni
-from gcs_scripts.omni_link import (Fail, add_common_args, connect, plt_or_none, quat_angle, quat_mul,
-                                   save_figure)
+from gcs_scripts.omni_link import (Fail, add_common_args, connect, plt_or_none, quat_angle,
+                                   quat_mul, save_figure)
 
 
 def profile(s: float, duration: float) -> tuple[float, float]:
