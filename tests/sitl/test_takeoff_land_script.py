@@ -33,19 +33,25 @@ def test_takeoff_hover_fly_land(tmp_path, speedup, estimator, tolerance):
         assert s.stop() == 0
 
 
-def test_twice_on_one_sitl(tmp_path):
-    """Issue #17 item 1: after the first run lands, the vehicle is in LAND (pre-arm fails there:
-    "Mode not armable"); the second run switches to GUIDED first and flies again."""
+def test_twice_then_a_mission_on_one_sitl(tmp_path):
+    """Issue #17 item 1: after a run lands, the vehicle is in LAND, where the pre-arm checks fail
+    ("Mode not armable"); the next run (takeoff_land, then mission.py) switches to GUIDED first
+    and flies again on the same sitl."""
     s = Sitl(tmp_path, speedup=0)
+    url = f"udpin:127.0.0.1:{s.gcs_port}"
+    runs = [("takeoff_land", "--connect", url, "--alt", "5", "--hold", "3", "--distance", "5")] * 2
+    runs.append(("mission", str(REPO / "gcs_scripts" / "examples" / "square.plan"),
+                 "--connect", url))
     try:
-        for run in (1, 2):
-            r = subprocess.run([sys.executable, "-m", "gcs_scripts.takeoff_land",
-                                "--connect", f"udpin:127.0.0.1:{s.gcs_port}", "--alt", "5",
-                                "--hold", "3", "--distance", "5"],
+        for k, (name, *args) in enumerate(runs, 1):
+            r = subprocess.run([sys.executable, "-m", f"gcs_scripts.{name}", *args],
                                capture_output=True, text=True, timeout=240, cwd=REPO)
-            print(f"run {run}:", r.stdout)
-            assert r.returncode == 0, f"run {run}: " + r.stdout + r.stderr + s.output()
-            assert "PASS: hover error" in r.stdout
-            assert "landed and disarmed" in r.stdout
+            print(f"run {k} ({name}):", r.stdout)
+            assert r.returncode == 0, f"run {k}: " + r.stdout + r.stderr + s.output()
+            if name == "takeoff_land":
+                assert "PASS: hover error" in r.stdout
+                assert "landed and disarmed" in r.stdout
+            else:
+                assert "PASS: mission complete, landed and disarmed" in r.stdout
     finally:
         assert s.stop() == 0
