@@ -86,8 +86,10 @@ class SimClock:
     """The vehicle's time from `time_boot_ms`, and a continuous sim time for waits.
 
     `boot_s`: the largest time_boot_ms seen in this boot (None before the first stamped message).
-    `total_s`: simulated seconds since the first stamped message, continued over a reboot (a jump
-    back by more than RESET_S); small jumps back (messages stamped out of order) are ignored.
+    `total_s`: simulated seconds since the first stamped message, continued over a reboot. Only
+    time going forward moves it: a message stamped in the past (out of order, or a cached sample
+    re-sent) changes nothing; a reboot is recognised from SYSTEM_TIME alone (`current=True`),
+    the vehicle's own clock report, going back by more than RESET_S.
     """
 
     RESET_S = 5.0
@@ -101,13 +103,13 @@ class SimClock:
     def known(self) -> bool:
         return self.boot_s is not None
 
-    def update(self, t_s: float) -> None:
+    def update(self, t_s: float, current: bool = False) -> None:
         if self.boot_s is None:
             self.boot_s = t_s
         elif t_s > self.boot_s:
             self.total_s += t_s - self.boot_s
             self.boot_s = t_s
-        elif t_s < self.boot_s - self.RESET_S:
+        elif current and t_s < self.boot_s - self.RESET_S:
             self.reboots += 1
             self.total_s += t_s
             self.boot_s = t_s
@@ -189,7 +191,7 @@ class Vehicle:
         self.last[t] = msg
         tb = getattr(msg, "time_boot_ms", None)
         if tb is not None:
-            self.clock.update(tb / 1000.0)
+            self.clock.update(tb / 1000.0, current=t == "SYSTEM_TIME")
         if t == "STATUSTEXT":
             self.texts.append(msg.text)
             if self.echo_texts:

@@ -36,11 +36,22 @@ def test_sim_clock_continues_over_a_reboot():
     c.update(100.0)
     w = c.stopwatch()
     c.update(101.0)
-    c.update(0.25)                       # rebooted: time_boot_ms starts again
+    c.update(0.25, current=True)         # SYSTEM_TIME after a reboot: time_boot_ms starts again
     assert c.reboots == 1 and c.boot_s == 0.25
     assert w() == pytest.approx(1.25)
     c.update(1.25)
     assert w() == pytest.approx(2.25)
+
+
+def test_sim_clock_ignores_a_message_stamped_long_ago():
+    """A re-sent cached sample (stamped 0 or 60 s ago) is no reboot and no jump."""
+    c = SimClock()
+    c.update(100.0)
+    w = c.stopwatch()
+    for stale in (0.0, 40.0):
+        c.update(stale)
+    c.update(100.5)
+    assert c.reboots == 0 and c.boot_s == 100.5 and w() == pytest.approx(0.5)
 
 
 # -- a fake vehicle -------------------------------------------------------------------------------
