@@ -16,10 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from autopilot.logs.flight_log import export_csv, read_flight_log  # noqa: E402
-from sitl.geometry import quat_to_euler_array as quat_to_euler  # noqa: E402
-from sitl.geometry import wrap_pi as wrap  # noqa: E402
+from autopilot.logs.flight_log import export_csv, read_flight_log
+from sitl.geometry import quat_to_euler_array as quat_to_euler
+from sitl.geometry import wrap_pi as wrap
 
 POSITION = 3
 
