@@ -26,19 +26,28 @@ class MavResult(IntEnum):
     CANCELLED = 6
 
 
-class CopterMode(IntEnum):
-    """ArduCopter custom_mode numbers (ArduCopter/mode.h), the identity we present."""
-    STABILIZE = 0
-    ACRO = 1
-    ALT_HOLD = 2
-    AUTO = 3
-    GUIDED = 4
-    LOITER = 5
-    RTL = 6
-    CIRCLE = 7
-    LAND = 9
-    POSHOLD = 16
-    BRAKE = 17
+def __getattr__(name: str):
+    """`CopterMode` is defined by the copter mode table (autopilot/commander/vehicles/copter.py)
+    and stays importable from here for callers that name ArduCopter modes."""
+    if name == "CopterMode":
+        from autopilot.commander.vehicles.copter import CopterMode
+        return CopterMode
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleCapabilities:
+    """What the vehicle can be asked for, as a typed value built once (from the airframe today,
+    from the chosen controller as well later) and given to the commander and the MAVLink layer,
+    instead of probing the airframe."""
+    full_attitude: bool = False     # attitude independent of force (omnidirectional): full-pose
+    #                                 SET_ATTITUDE_TARGET and mission attitudes (DO_MOUNT_CONTROL)
+    n_motors: int = 0               # motors MAV_CMD_INJECT_FAILURE may name (0: none known)
+
+    @staticmethod
+    def from_airframe(airframe) -> "VehicleCapabilities":
+        return VehicleCapabilities(full_attitude=bool(airframe.omnidirectional),
+                                   n_motors=int(airframe.n_rotors))
 
 
 @dataclass(frozen=True, slots=True)
@@ -64,7 +73,7 @@ class VehicleStatus:
     """Everything telemetry needs, one consistent snapshot per step."""
     time_s: float                       # sim time since boot
     armed: bool
-    custom_mode: int                    # CopterMode value
+    custom_mode: int                    # mode number in the vehicle type's mode table
     guided_active: bool                 # position control active (HEARTBEAT GUIDED_ENABLED)
     landed_state: LandedState
     system_status: int                  # MAV_STATE
@@ -162,9 +171,14 @@ class VehicleApi(Protocol):
         """DO_FLIGHTTERMINATION: stop the motors at once."""
         ...
 
-    # optional (the MAVLink layer checks with getattr): inject_fault(spec) -> CommandResult for
-    # MAV_CMD_INJECT_FAILURE, spec as simbridge takes it (docs/faults.md) or
-    # {"motor": {"instance": k (1-based, 0 = all), "mode": "off" | "ok"}}
+    def inject_fault(self, spec: dict) -> CommandResult:
+        """MAV_CMD_INJECT_FAILURE: spec as simbridge takes it (docs/faults.md) or
+        {"motor": {"instance": k (1-based, 0 = all), "mode": "off" | "ok"}}."""
+        ...
+
+    def request_reboot(self) -> None:
+        """PREFLIGHT_REBOOT_SHUTDOWN p1 = 1: restart the autopilot after the ACK."""
+        ...
 
     # -- missions (the plans themselves live in autopilot.mission.store.MissionStore) ---------
     def mission_set_current(self, seq: int) -> CommandResult:

@@ -92,6 +92,7 @@ class Airframe:
     parameters: dict[str, float]
     extra: dict[str, Any] = field(default_factory=dict)
     source_path: str = ""
+    vehicle: str = "copter"         # vehicle type: selects the mode table (YAML `vehicle:`)
 
     @property
     def mav_type_id(self) -> int:
@@ -216,7 +217,7 @@ def load_airframe(name: str) -> Airframe:
         raw["rotors"] = _rotors_from_tilt_modules(raw["tilt_modules"])
     known = {"name", "description", "mav_type", "frame_class", "frame_layout", "controller",
              "allocator", "mass_kg", "inertia_kg_m2", "arm_length_m", "rotor", "rotors", "body",
-             "battery", "sensors", "parameters"}
+             "battery", "sensors", "parameters", "vehicle"}
     mav_type = str(raw.get("mav_type", "QUADROTOR"))
     if mav_type not in MAV_TYPES:
         raise AirframeError(f"{path}: mav_type {mav_type} not one of {sorted(MAV_TYPES)}")
@@ -274,5 +275,5 @@ def load_airframe(name: str) -> Airframe:
         sensors={k: float(v) for k, v in (raw.get("sensors") or {}).items()},
         parameters=dict(raw.get("parameters") or {}),
         extra={k: v for k, v in raw.items() if k not in known},
-        source_path=str(path),
+        source_path=str(path), vehicle=str(raw.get("vehicle", "copter")),
     )

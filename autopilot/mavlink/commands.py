@@ -16,7 +16,7 @@ from autopilot.mavlink import frames, standard_modes
 from autopilot.mavlink.dialect import mavlink as M
 from autopilot.mavlink.frames import FrameError, degE7
 from autopilot.mavlink.telemetry import BUILDERS
-from autopilot.vehicle_api import CommandResult, CopterMode, MavResult
+from autopilot.vehicle_api import CommandResult, MavResult
 from sitl.geo import GeoOrigin
 
 DUPLICATE_WINDOW_S = 1.0
@@ -82,7 +82,8 @@ def cmd_from_int(msg) -> Cmd:
 
 
 class CommandDispatcher:
-    """Maps MAV_CMDs onto VehicleApi; `ctx` (the GcsService) supplies status, streams, params."""
+    """Maps MAV_CMDs onto VehicleApi; `ctx` (the GcsService) supplies status, streams, params,
+    the vehicle type's mode table (`ctx.modes`) and the vehicle's capabilities (`ctx.capabilities`)."""
 
     NON_IDEMPOTENT = frozenset((
         M.MAV_CMD_COMPONENT_ARM_DISARM, M.MAV_CMD_NAV_TAKEOFF, M.MAV_CMD_NAV_LAND,
@@ -105,7 +106,7 @@ class CommandDispatcher:
             M.MAV_CMD_NAV_RETURN_TO_LAUNCH:
                 lambda c, s, ln: _from_result(self.vehicle.return_to_launch()),
             M.MAV_CMD_NAV_LOITER_UNLIM:
-                lambda c, s, ln: _from_result(self.vehicle.set_mode(int(CopterMode.LOITER))),
+                lambda c, s, ln: _from_result(self.vehicle.set_mode(self.ctx.modes.roles.loiter)),
             M.MAV_CMD_MISSION_START: self._mission_command,
             M.MAV_CMD_DO_SET_MISSION_CURRENT: self._mission_command,
             M.MAV_CMD_DO_REPOSITION: self._reposition,
@@ -266,12 +267,13 @@ class CommandDispatcher:
         if mid == M.MAVLINK_MSG_ID_AVAILABLE_MODES:
             q = c.p[1]
             idx = 0 if not _finite(q) else int(q)
-            msgs = standard_modes.available_modes(idx)
+            msgs = standard_modes.available_modes(self.ctx.modes, idx)
             if not msgs:
                 return Outcome(MavResult.DENIED, f"AVAILABLE_MODES: no mode {idx}")
             return Outcome(MavResult.ACCEPTED, send=msgs)
         if mid == M.MAVLINK_MSG_ID_CURRENT_MODE:
-            return Outcome(MavResult.ACCEPTED, send=[standard_modes.current_mode(status.custom_mode)])
+            return Outcome(MavResult.ACCEPTED, send=[standard_modes.current_mode(self.ctx.modes,
+                                                                          status.custom_mode)])
         if mid == ID_MESSAGE_INTERVAL:
             q = c.p[1]
             if not _finite(q) or not 0 <= q <= 0xFFFF:
@@ -321,9 +323,10 @@ class CommandDispatcher:
 
     def _set_standard_mode(self, c: Cmd, status, link) -> Outcome:
         std = c.p[0]
-        if not _finite(std) or int(std) not in standard_modes.STANDARD_TO_CUSTOM:
+        custom = self.ctx.modes.from_standard(int(std)) if _finite(std) else None
+        if custom is None:
             return Outcome(MavResult.FAILED, f"No standard mode {std}")
-        return _from_result(self.vehicle.set_mode(standard_modes.STANDARD_TO_CUSTOM[int(std)]))
+        return _from_result(self.vehicle.set_mode(custom))
 
     def _flight_termination(self, c: Cmd, status, link) -> Outcome:
         if not _finite(c.p[0]) or c.p[0] <= 0.5:
@@ -339,10 +342,7 @@ class CommandDispatcher:
             return Outcome(MavResult.UNSUPPORTED, "Reboot: only p1 = 1 (reboot) is supported")
         if status.armed:
             return Outcome(MavResult.DENIED, "Reboot: disarm first")
-        request = getattr(self.vehicle, "request_reboot", None)
-        if request is None:
-            return Outcome(MavResult.UNSUPPORTED, "Reboot not available")
-        request()
+        self.vehicle.request_reboot()
         return Outcome(MavResult.ACCEPTED, "Rebooting autopilot", SEV_INFO)
 
     def _preflight_storage(self, c: Cmd, status, link) -> Outcome:
@@ -358,7 +358,7 @@ class CommandDispatcher:
         spec (simbridge.faults, docs/faults.md) goes to `vehicle.inject_fault(spec)`. Motors
         (FAILURE_UNIT_SYSTEM_MOTOR): OFF / OK, p3 = motor 1..n or 0 = all, anything else
         DENIED; spec {"motor": {"instance": p3, "mode": "off" | "ok"}}."""
-        store = getattr(self.ctx.params, "params", self.ctx.params)   # ParamService -> store
+        store = self.ctx.params.params                 # ParamService -> its ParamStore
         enabled = store.get("SIM_FAULT_ENABLE") if "SIM_FAULT_ENABLE" in store else 0
         if not enabled:
             return Outcome(MavResult.DENIED, "Failure injection disabled (SIM_FAULT_ENABLE=0)")
@@ -374,10 +374,7 @@ class CommandDispatcher:
         if spec is None:
             return Outcome(MavResult.UNSUPPORTED,
                            f"Failure injection: unit {int(unit)} type {int(ftype)} not supported")
-        inject = getattr(self.vehicle, "inject_fault", None)
-        if inject is None:
-            return Outcome(MavResult.UNSUPPORTED, "Failure injection not available")
-        return _from_result(inject({k: {f: list(x) if isinstance(x, list) else x
+        return _from_result(self.vehicle.inject_fault({k: {f: list(x) if isinstance(x, list) else x
                                         for f, x in v.items()} for k, v in spec.items()}))
 
     def _inject_motor_failure(self, ftype: int, inst) -> Outcome:
@@ -386,15 +383,12 @@ class CommandDispatcher:
         if ftype not in (_FT_OK, _FT_OFF):
             return Outcome(MavResult.UNSUPPORTED,
                            f"Failure injection: motor failure type {ftype} not supported")
-        n = getattr(self.ctx, "n_motors", None)
+        n = self.ctx.capabilities.n_motors or None
         if not _finite(inst) or inst != int(inst) or inst < 0 or (n is not None and inst > n):
             return Outcome(MavResult.DENIED, f"Failure injection: no motor {inst:g}"
                            + (f" (1..{n}, 0 = all)" if n else ""))
-        inject = getattr(self.vehicle, "inject_fault", None)
-        if inject is None:
-            return Outcome(MavResult.UNSUPPORTED, "Failure injection not available")
         mode = "off" if ftype == _FT_OFF else "ok"
-        return _from_result(inject({"motor": {"instance": int(inst), "mode": mode}}),
+        return _from_result(self.vehicle.inject_fault({"motor": {"instance": int(inst), "mode": mode}}),
                             SEV_CRITICAL)
 
 

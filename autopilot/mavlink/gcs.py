@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import time
 
+from autopilot.commander.mode_table import ModeTable
+from autopilot.commander.vehicles import mode_table_for
 from autopilot.mavlink import signing
 from autopilot.mavlink.commands import (SEV_WARNING, CommandDispatcher, Outcome, cmd_from_int,
                                         cmd_from_long)
@@ -24,6 +26,7 @@ from autopilot.mavlink.params import ParamService
 from autopilot.mavlink.streams import LinkStreams
 from autopilot.mavlink.telemetry import BUILDERS, Identity, heartbeat, statustext_chunks
 from autopilot.mission.store import MissionStore
+from autopilot.vehicle_api import VehicleCapabilities
 
 _MISSION_TYPES = MissionService.MESSAGE_TYPES
 
@@ -31,19 +34,24 @@ _MISSION_TYPES = MissionService.MESSAGE_TYPES
 class GcsService:
     def __init__(self, urls: list[str], sysid: int, airframe, params, vehicle,
                  wall_clock=time.monotonic, unix_clock=time.time,
-                 missions: MissionStore | None = None, state_dir=None, tlog=None):
+                 missions: MissionStore | None = None, state_dir=None, tlog=None,
+                 capabilities: VehicleCapabilities | None = None,
+                 modes: ModeTable | None = None):
         """`tlog`: an object with `tap(raw_packet, outgoing)` (autopilot.logs.TlogWriter) that
-        every link hands each raw packet sent and received; None: no telemetry log."""
+        every link hands each raw packet sent and received; None: no telemetry log.
+        `capabilities` (default: from the airframe) and `modes` (default: the mode table of
+        `airframe.vehicle`) must be the vehicle's own: pass the Commander's `caps` / `modes`."""
         if not 1 <= int(sysid) <= 254:
             raise ValueError(f"sysid {sysid} must be 1..254")
         self.sysid = int(sysid)
         self.vehicle = vehicle
-        # fully actuated airframe: full-pose SET_ATTITUDE_TARGET and mission attitudes
-        self.omnidirectional = bool(getattr(airframe, "omnidirectional", False))
-        self.n_motors = int(getattr(airframe, "n_rotors", 0) or 0) or None   # INJECT_FAILURE
+        # full attitude: full-pose SET_ATTITUDE_TARGET and mission attitudes; motors: INJECT_FAILURE
+        self.capabilities = capabilities if capabilities is not None \
+            else VehicleCapabilities.from_airframe(airframe)
+        self.modes = modes if modes is not None else mode_table_for(airframe.vehicle)
         self.wall = wall_clock
-        self.ident = Identity(self.sysid, int(airframe.mav_type_id),
-                              name=str(getattr(airframe, "name", "pysitl")), wall_time=unix_clock)
+        self.ident = Identity(self.sysid, int(airframe.mav_type_id), name=str(airframe.name),
+                              wall_time=unix_clock, modes=self.modes)
         self.links = open_links(list(urls), self.sysid, wall_clock)
         self.tlog = tlog
         for ln in self.links:
@@ -294,7 +302,7 @@ class GcsService:
             return
         thrust = None if mask & 64 else float(m.thrust)
         q = tuple(float(v) for v in m.q)
-        if self.omnidirectional:
+        if self.capabilities.full_attitude:
             try:
                 rates, thrust_body = attitude_body_rates(m), attitude_thrust_body(m)
             except FrameError:

@@ -32,7 +32,7 @@ from autopilot.mavlink.dialect import mavlink as M
 from autopilot.mission.items import (FRAME_GLOBAL, POSITION_FRAMES, SUPPORTED_FRAMES,
                                      MissionItem, MissionType)
 from autopilot.mission.store import MAX_ITEMS, MissionStore
-from autopilot.vehicle_api import CommandResult, CopterMode, MavResult
+from autopilot.vehicle_api import CommandResult, MavResult
 
 ITEM_TIMEOUT_S = 0.25          # wall clock; re-request an item not received within this
 MAX_RETRIES = 5                # re-requests of one item before the upload is given up
@@ -273,7 +273,6 @@ class MissionService:
         self._plan_version = 0
         self._current_key = None
         self._seq_override = None        # (seq, old seq, wall): set-current not yet in status
-        self._drain = getattr(self.vehicle, "drain_mission_reached", None)
         self._xfer_link = None                        # link of the transfer in progress
         self._xfer_until = 0.0                        # perf_counter() end of a download's burst
         self.bursts = 0
@@ -324,16 +323,13 @@ class MissionService:
                 self._request(up, now, REQ_LEGACY if up.last_kind == REQ_INT else REQ_INT)
         if self._xfer_link is not None:
             self._burst(status)
-        drain = self._drain
-        if drain is not None:
-            reached = drain()
-            if reached:
-                for seq in reached:
-                    self._broadcast(M.MAVLink_mission_item_reached_message(_u(seq, 0xFFFF)))
+        if self.vehicle is not None:
+            for seq in self.vehicle.drain_mission_reached():
+                self._broadcast(M.MAVLink_mission_item_reached_message(_u(seq, 0xFFFF)))
         if status is None:
             return
         seq = self._reported_seq(status, now)
-        key = (seq, status.mission_state, status.custom_mode == CopterMode.AUTO,
+        key = (seq, status.mission_state, status.custom_mode == self.ctx.modes.roles.auto,
                self._plan_version, status.home is None)
         if key != self._current_key:
             self._current_key = key
@@ -342,8 +338,8 @@ class MissionService:
     def _burst(self, status) -> None:
         ln = self._xfer_link
         t = time.perf_counter()
-        dispatch = getattr(self.ctx, "dispatch", None)
-        if dispatch is None or (not self._uploads and t >= self._xfer_until):
+        dispatch = self.ctx.dispatch
+        if not self._uploads and t >= self._xfer_until:
             self._xfer_link = None
             return
         self.bursts += 1
@@ -374,7 +370,7 @@ class MissionService:
         """MISSION_CURRENT (ArduPilot: total counts home, item 0)."""
         if seq is None:
             seq = self._reported_seq(status, self.ctx.wall())
-        mode = 1 if status.custom_mode == CopterMode.AUTO else 2
+        mode = 1 if status.custom_mode == self.ctx.modes.roles.auto else 2
         st = self.store
         return MissionCurrentExt(_u(seq, 0xFFFF), _u(self.total(status), 0xFFFF),
                                  _u(status.mission_state, 255), mode,
@@ -393,21 +389,15 @@ class MissionService:
                 return CommandResult(MavResult.DENIED, "Mission: bad item number"), []
             return self.set_current(int(seq), status)
         if command == M.MAV_CMD_MISSION_START:
-            fn = getattr(self.vehicle, "mission_start", None)
-            if fn is None:
-                return CommandResult(MavResult.DENIED, "Mission: not supported"), []
             first, last = (0 if not _finite(v) else v for v in p[:2])
             if first != int(first) or last != int(last) or not 0 <= first <= 0xFFFF \
                     or not 0 <= last <= 0xFFFF:
                 return CommandResult(MavResult.DENIED, "Mission: bad start/end item"), []
-            return fn(int(first), int(last)), []
+            return self.vehicle.mission_start(int(first), int(last)), []
         return CommandResult(MavResult.UNSUPPORTED), []
 
     def set_current(self, seq: int, status) -> tuple[CommandResult, list]:
-        fn = getattr(self.vehicle, "mission_set_current", None)
-        if fn is None:
-            return CommandResult(MavResult.DENIED, "Mission: not supported"), []
-        r = fn(seq)
+        r = self.vehicle.mission_set_current(seq)
         if r.result == MavResult.ACCEPTED:
             self._seq_override = (seq, status.mission_seq, self.ctx.wall())
             return r, [self.mission_current(status, seq)]
@@ -483,7 +473,7 @@ class MissionService:
             self._request(up, now)
             return
         result, item = item_from_msg(m, mtype, up.count, legacy,
-                                     omni=bool(getattr(self.ctx, "omnidirectional", False)))
+                                     omni=self.ctx.capabilities.full_attitude)
         if result != ACCEPTED:
             del self._uploads[mtype]
             self.uploads_failed += 1

@@ -1,4 +1,5 @@
-"""Pure builders: VehicleStatus -> pymavlink message objects (ArduCopter identity).
+"""Pure builders: VehicleStatus -> pymavlink message objects (the identity of the vehicle
+type's mode table: autopilot, firmware version, mode numbers and base_mode flags).
 
 Every builder takes `(status, ident)` and returns a message or None (nothing meaningful to
 send, e.g. HOME_POSITION before home is set). Values are clamped to their wire types so packing
@@ -11,6 +12,8 @@ import time
 import zlib
 from dataclasses import dataclass, field
 
+from autopilot.commander.mode_table import ModeTable
+from autopilot.commander.vehicles import mode_table_for
 from autopilot.control.attitude_math import quat_to_euler
 from autopilot.mavlink import standard_modes
 
@@ -18,7 +21,6 @@ from autopilot.mavlink.dialect import mavlink as M
 from autopilot.types import SetpointKind
 from sitl.geo import ned_to_geodetic
 
-ARDUCOPTER_VERSION = (4, 5, 0)
 FIRMWARE_VERSION_TYPE_OFFICIAL = 255
 VENDOR_ID = 0x1209                  # pid.codes open-source vendor id
 PRODUCT_ID = 0x5741
@@ -73,6 +75,8 @@ class Identity:
     uid: int = 0
     custom_version: bytes = b"pysitl\0\0"
     wall_time: callable = field(default=time.time)   # SYSTEM_TIME.time_unix_usec
+    modes: ModeTable = field(default_factory=lambda: mode_table_for("copter"))
+    missions: object = None         # GcsService's mission.MissionService (MISSION_CURRENT)
 
     def __post_init__(self):
         if not self.uid:
@@ -122,9 +126,16 @@ def _home_alt(status) -> float:
 
 
 # -- identity and state ------------------------------------------------------------------------
-def base_mode(status) -> int:
-    m = (M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED
-         | M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED)
+def base_mode(status, modes: ModeTable) -> int:
+    """CUSTOM_MODE_ENABLED, the mode's flags from the table, GUIDED_ENABLED while position
+    control is active, SAFETY_ARMED when armed."""
+    m = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    e = modes.entry(status.custom_mode)
+    if e is not None:
+        if e.stabilize:
+            m |= M.MAV_MODE_FLAG_STABILIZE_ENABLED
+        if e.manual_input:
+            m |= M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
     if status.guided_active:
         m |= M.MAV_MODE_FLAG_GUIDED_ENABLED
     if status.armed:
@@ -134,7 +145,7 @@ def base_mode(status) -> int:
 
 def heartbeat(status, ident: Identity):
     return M.MAVLink_heartbeat_message(
-        ident.mav_type, M.MAV_AUTOPILOT_ARDUPILOTMEGA, base_mode(status),
+        ident.mav_type, ident.modes.autopilot, base_mode(status, ident.modes),
         _clamp_int(status.custom_mode, 0, 0xFFFFFFFF), _clamp_int(status.system_status, 0, 255), 3)
 
 
@@ -332,7 +343,7 @@ def mission_count_for(status) -> int:
 
 
 def mission_current(status, ident: Identity):
-    svc = getattr(ident, "missions", None)        # GcsService's mission.MissionService
+    svc = ident.missions
     if svc is not None:
         return svc.mission_current(status)
     return M.MAVLink_mission_current_message(0, mission_count_for(status),
@@ -340,7 +351,7 @@ def mission_current(status, ident: Identity):
 
 
 def autopilot_version(status, ident: Identity):
-    major, minor, patch = ARDUCOPTER_VERSION
+    major, minor, patch = ident.modes.firmware_version
     sw = (major << 24) | (minor << 16) | (patch << 8) | FIRMWARE_VERSION_TYPE_OFFICIAL
     custom = list(ident.custom_version[:8].ljust(8, b"\0"))
     return M.MAVLink_autopilot_version_message(
@@ -398,7 +409,7 @@ def estimator_status(status, ident: Identity):
 
 
 def current_mode(status, ident: Identity):
-    return standard_modes.current_mode(status.custom_mode)
+    return standard_modes.current_mode(ident.modes, status.custom_mode)
 
 
 BUILDERS = {

@@ -117,3 +117,19 @@ class FakeVehicle:
     def condition_yaw(self, yaw_rad, rate_rad_s, relative, direction) -> CommandResult:
         self.calls.append(("condition_yaw", yaw_rad, rate_rad_s, relative, direction))
         return CommandResult.ok()
+
+    # a vehicle without fault injection, reboot or a stored mission (the rest of VehicleApi)
+    def inject_fault(self, spec: dict) -> CommandResult:
+        return CommandResult(MavResult.UNSUPPORTED, "Failure injection not available")
+
+    def request_reboot(self) -> None:
+        self.calls.append(("request_reboot",))
+
+    def mission_set_current(self, seq: int) -> CommandResult:
+        return CommandResult(MavResult.DENIED, "Mission: not supported")
+
+    def mission_start(self, first: int, last: int) -> CommandResult:
+        return CommandResult(MavResult.DENIED, "Mission: not supported")
+
+    def drain_mission_reached(self) -> list[int]:
+        return []

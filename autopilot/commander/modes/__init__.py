@@ -1,0 +1,1 @@
+"""Flight modes, one class per mode (ArduCopter's mode.h); tables: commander/vehicles/."""
