@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from autopilot.app.loop import Autopilot, AutopilotOptions
 from autopilot.app.sensor_frame import parse_state
-from autopilot.vehicle_api import CopterMode, MavResult
+from autopilot.vehicle_api import MavResult
 from sitl.airframe import Airframe
 from sitl.geo import DEFAULT_HOME, GeoOrigin
 
@@ -46,7 +46,7 @@ class OfflineLoop:
         """GUIDED, arm, NAV_TAKEOFF to alt_m above home, then run settle_s: how most flight
         tests start. Raises RuntimeError with the commander's reason if a step is refused."""
         c = self.commander
-        for step in (lambda: c.set_mode(CopterMode.GUIDED), c.arm, lambda: c.takeoff(alt_m)):
+        for step in (lambda: c.set_mode(c.modes.roles.guided), c.arm, lambda: c.takeoff(alt_m)):
             r = step()
             if r.result != MavResult.ACCEPTED:
                 raise RuntimeError(r.reason or f"refused: {r.result!r}")

@@ -295,11 +295,12 @@ class Commander:
         e = t.entry(m)
         if e is None:
             return CommandResult(MavResult.DENIED, f"Mode change to {t.name(m)} failed: not implemented")
-        if m == t.roles.auto and not self.mission.has_mission():
+        behaviour = self._mode_objs[m]
+        if behaviour.needs_mission and not self.mission.has_mission():
             return CommandResult(MavResult.DENIED, f"Mode change to {e.name} failed: no mission")
         if e.needs_position and not self.ctx.est_health.get("position", False):
             return CommandResult(MavResult.DENIED, f"Mode change to {e.name} failed: requires position")
-        if m == t.roles.rtl and self.home is None:
+        if behaviour.needs_home and self.home is None:
             return CommandResult(MavResult.DENIED, f"Mode change to {e.name} failed: no home")
         if m == self.mode:
             return CommandResult.ok()

@@ -16,6 +16,7 @@ from autopilot.types import Setpoint, SetpointKind
 
 class Auto(Mode):
     keeps_takeoff = True
+    needs_mission = True
 
     def enter(self) -> None:
         m = self.ctx.mission

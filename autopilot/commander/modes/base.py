@@ -16,6 +16,8 @@ class Mode:
     accepts_guided_targets = False
     # a take-off target in progress survives entering this mode (GUIDED, AUTO)
     keeps_takeoff = False
+    needs_mission = False           # refused without a stored mission (AUTO)
+    needs_home = False              # refused before home is set (RTL)
 
     def __init__(self, ctx: ModeContext):
         self.ctx = ctx

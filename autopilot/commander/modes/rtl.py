@@ -40,6 +40,8 @@ def rtl_setpoint(ctx: ModeContext, dt: float) -> Setpoint:
 
 
 class Rtl(Mode):
+    needs_home = True
+
     def enter(self) -> None:
         rtl_start(self.ctx)
 
