@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from autopilot.commander.modes.context import ModeContext, PvaTarget  # noqa: F401 (re-export)
+from autopilot.commander.modes.context import ModeContext
 from autopilot.control.attitude_math import euler_to_quat, quat_to_euler
 from autopilot.estimation.quat import quat_from_axis_angle, quat_mul
 from autopilot.types import Quat, Setpoint, SetpointKind, Vec3

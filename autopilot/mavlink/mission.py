@@ -210,7 +210,7 @@ def item_from_msg(m, mtype: int, count: int, legacy: bool,
 
 
 def home_item(status) -> MissionItem | None:
-    h = getattr(status, "home", None)
+    h = status.home
     if h is None:
         return None
     return MissionItem(0, FRAME_GLOBAL, M.MAV_CMD_NAV_WAYPOINT, 0, 1, 0.0, 0.0, 0.0, 0.0,

@@ -11,6 +11,7 @@ import math
 import time
 import zlib
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from autopilot.commander.mode_table import ModeTable
 from autopilot.commander.vehicles import mode_table_for
@@ -20,6 +21,9 @@ from autopilot.mavlink import standard_modes
 from autopilot.mavlink.dialect import mavlink as M
 from autopilot.types import SetpointKind
 from sitl.geo import ned_to_geodetic
+
+if TYPE_CHECKING:
+    from autopilot.mavlink.mission import MissionService
 
 FIRMWARE_VERSION_TYPE_OFFICIAL = 255
 VENDOR_ID = 0x1209                  # pid.codes open-source vendor id
@@ -76,7 +80,7 @@ class Identity:
     custom_version: bytes = b"pysitl\0\0"
     wall_time: callable = field(default=time.time)   # SYSTEM_TIME.time_unix_usec
     modes: ModeTable = field(default_factory=lambda: mode_table_for("copter"))
-    missions: object = None         # GcsService's mission.MissionService (MISSION_CURRENT)
+    missions: "MissionService | None" = None   # GcsService's (MISSION_CURRENT)
 
     def __post_init__(self):
         if not self.uid:
@@ -360,7 +364,7 @@ def autopilot_version(status, ident: Identity):
 
 
 def flight_information(status, ident: Identity):
-    arm_us = int(getattr(status, "extra", {}).get("arming_time_utc_us", 0) or 0)
+    arm_us = int(status.extra.get("arming_time_utc_us", 0) or 0)
     return M.MAVLink_flight_information_message(_ms(status.time_s), arm_us, 0, 0, 0)
 
 
