@@ -162,9 +162,10 @@ class VehicleApi(Protocol):
                             thrust_body: Vec3 | None = None,
                             sample_time_s: float | None = None) -> CommandResult:
         """SET_ATTITUDE_TARGET in GUIDED: attitude (w, x, y, z) and ArduCopter's thrust (0.5 =
-        hold height, climb rate otherwise). Omnidirectional airframes only (the MAVLink layer
-        passes them only then): body rates as feed-forward (None = ignored) and PX4's
-        normalised thrust_body (FRD, -1..1 of the maximum total thrust; None = not set)."""
+        hold height, climb rate otherwise). Full-attitude vehicles only
+        (`VehicleCapabilities.full_attitude`; the MAVLink layer passes them only then): body
+        rates as feed-forward (None = ignored) and PX4's normalised thrust_body (FRD, -1..1 of
+        the maximum total thrust; None = not set)."""
         ...
 
     def terminate_flight(self) -> CommandResult:

@@ -285,22 +285,23 @@ class Commander:
 
     # ------------------------------------------------------------------ modes
     def set_mode(self, custom_mode: int) -> CommandResult:
+        """DO_SET_MODE / SET_MODE: a number of this vehicle type's mode table."""
         t = self.modes
         try:
             m = int(custom_mode)
         except (ValueError, TypeError, OverflowError):
-            return CommandResult(MavResult.DENIED, f"Mode change failed: unknown mode {custom_mode}")
-        if not t.is_known(m):
+            m = None
+        if m is None or not t.is_known(m):
             return CommandResult(MavResult.DENIED, f"Mode change failed: unknown mode {custom_mode}")
         e = t.entry(m)
         if e is None:
             return CommandResult(MavResult.DENIED, f"Mode change to {t.name(m)} failed: not implemented")
-        behaviour = self._mode_objs[m]
-        if behaviour.needs_mission and not self.mission.has_mission():
+        mode = self._mode_objs[m]
+        if mode.needs_mission and not self.mission.has_mission():
             return CommandResult(MavResult.DENIED, f"Mode change to {e.name} failed: no mission")
         if e.needs_position and not self.ctx.est_health.get("position", False):
             return CommandResult(MavResult.DENIED, f"Mode change to {e.name} failed: requires position")
-        if behaviour.needs_home and self.home is None:
+        if mode.needs_home and self.home is None:
             return CommandResult(MavResult.DENIED, f"Mode change to {e.name} failed: no home")
         if m == self.mode:
             return CommandResult.ok()
