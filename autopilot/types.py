@@ -6,7 +6,7 @@ hot loop builds one of each per step.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import IntEnum
 
 Vec3 = tuple[float, float, float]
@@ -104,13 +104,57 @@ class Wrench:
 
 @dataclass(frozen=True, slots=True)
 class ActuatorCommand:
-    """Allocation output: per-channel commands plus the saturation report for anti-windup."""
+    """Allocation output: named actuator values (rotor speeds by rotor index, servo angles by
+    servo index) and the servo-packet channels the one output mapper made of them
+    (`autopilot.allocation.outputs.OutputMapper`, honouring each actuator's channel)."""
     time_s: float
     rotor_speed_rad_s: tuple[float, ...]
     pwm_us: tuple[float, ...]
+    servo_angle_rad: tuple[float, ...] = ()
+
+
+class FlightPhase(IntEnum):
+    """What the flight-phase stage tells the allocation (multicopters: always HOVER; the VTOL
+    work adds TRANSITION / FORWARD with their own effectiveness)."""
+    HOVER = 0
+
+
+class MotorState(IntEnum):
+    """What the commander allows the motors to do this step."""
+    OFF = 0           # disarmed: motors stopped, servos centred
+    SPIN_ARM = 1      # armed, idle on the ground: MOT_SPIN_ARM, thrust axes vertical
+    RUN = 2           # flying: allocate the wrench
+
+
+@dataclass(frozen=True, slots=True)
+class ActuatorFeedback:
+    """Measured actuator state of this frame and the actuator health the failure detector
+    derived from it (`autopilot.allocation.rotor_monitor`): the allocator's input besides the
+    wrench."""
+    time_s: float
+    rotor_speed_rad_s: tuple[float, ...] = ()
+    servo_angle_rad: tuple[float, ...] = ()     # by servo index; () without servo feedback
+    failed: frozenset[int] = frozenset()        # rotors out of the allocation (told | detected)
+    detected: frozenset[int] = frozenset()      # the part of `failed` found from the feedback
+    suspected: frozenset[int] = frozenset()     # under-performing, not (yet) taken as failed
+
+
+@dataclass(frozen=True, slots=True)
+class AllocatorStatus:
+    """What the allocation reports forward: to the controller (anti-windup) and to the
+    commander (collective thrust for landing detection, motor-output health, telemetry)."""
+    time_s: float = 0.0
     saturated: bool = False
     # per wrench axis (Fx, Fy, Fz, Tx, Ty, Tz): achieved / demanded (1.0 = fully met)
-    wrench_achieved: tuple[float, ...] = field(default=(1.0,) * 6)
+    wrench_achieved: tuple[float, ...] = (1.0,) * 6
+    thrust_n: float = 0.0                      # |force| of the wrench allocated (0 at idle)
+    throttle_pct: int = 0                      # highest rotor speed, % of its maximum
+    failed: frozenset[int] = frozenset()       # rotors removed from the allocation
+    detected: frozenset[int] = frozenset()     # ... of them found from rotor-speed feedback
+    suspected: frozenset[int] = frozenset()
+
+
+NO_ALLOCATION_STATUS = AllocatorStatus()      # before the first allocation: nothing saturated
 
 
 class LandedState(IntEnum):

@@ -1,16 +1,26 @@
-"""Allocator interface: a body wrench in, per-channel actuator commands out (+ saturation)."""
+"""Allocator contract: a body wrench in, named actuator commands and a status value out."""
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
+from typing import Protocol, runtime_checkable
 
-from autopilot.types import ActuatorCommand, Estimate, Wrench
+from autopilot.types import (ActuatorCommand, ActuatorFeedback, AllocatorStatus, FlightPhase,
+                             MotorState, Wrench)
 
 
-class Allocator(ABC):
-    @abstractmethod
-    def allocate(self, wrench: Wrench, est: Estimate, armed: bool) -> ActuatorCommand:
-        """Turn the wrench into rotor speeds / servo angles, reporting saturation."""
+@runtime_checkable
+class Allocator(Protocol):
+    param_prefixes: tuple[str, ...]          # parameters whose change calls configure()
+    rotor_max_speed: tuple[float, ...]       # per rotor index (rad/s): the monitor's scale
 
-    @abstractmethod
-    def idle(self, time_s: float, armed: bool) -> ActuatorCommand:
+    def configure(self, params) -> None:
+        """Read this stage's parameters from a parameter store."""
+
+    def allocate(self, wrench: Wrench, phase: FlightPhase, fb: ActuatorFeedback,
+                 motors: MotorState) -> tuple[ActuatorCommand, AllocatorStatus]:
+        """Turn the wrench into rotor speeds / servo angles (and their PWM channels) for this
+        phase, given the measured actuator state and failures; MotorState OFF / SPIN_ARM give
+        the idle outputs. The status (saturation, achieved axes, thrust, failed rotors) is the
+        next step's input to the controller and the commander."""
+
+    def idle(self, time_s: float, armed: bool) -> tuple[ActuatorCommand, AllocatorStatus]:
         """Motors stopped (disarmed) or at spin-arm idle (armed, on the ground)."""

@@ -1,11 +1,18 @@
 """The autopilot process: one readable pipeline per lockstep frame.
 
-    frame = physics.exchange(out)              # actuator frame N out, state N in (lockstep)
-    est   = estimator.update(frame)            # truth, or complementary filter on sensors
-    sp    = commander.update(frame, est, ...)  # arming, modes, take-off/landing -> setpoint
-    wrench= controller.update(est, sp)         # OS4 laws -> body wrench
-    out   = allocator.allocate(wrench, est)    # mixer -> rotor speeds / PWM (+ saturation)
-    gcs.service(commander.status())            # MAVLink in/out, at its own rates
+    frame  = physics.exchange(out)                 # actuator frame N out, state N in (lockstep)
+    est    = estimator.update(frame)               # truth, EKF or complementary filter
+    sp     = commander.update(frame, est, ...)     # arming, modes, take-off/landing -> setpoint
+    phase  = phase.update(est, sp)                 # FlightPhase (multicopters: HOVER)
+    fb     = monitor.update(frame, out, told, ..)  # rotor-speed feedback -> failed rotors
+    wrench = controller.update(est, sp, status)    # laws -> body wrench (status: anti-windup)
+    out, status = allocator.allocate(wrench, phase, fb, motors)   # -> named outputs + PWM
+    gcs.service(commander.status())                # MAVLink in/out, at its own rates
+
+The stages' contracts: autopilot/estimation/base.py, control/base.py, control/phase.py,
+allocation/base.py, allocation/rotor_monitor.py. Each declares the parameter prefixes it
+consumes and re-reads them in configure(). Logging, telemetry feedback and failure reports run
+beside the pipeline (`_record`); profiling wraps the stage objects (`--profile-out`).
 
 Simulated time comes only from the physics timestamps. `speedup` paces it to the wall clock
 (1 = real time, 0 = as fast as possible).
@@ -20,19 +27,20 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from autopilot.allocation.fixed_rotor_mixer import FixedRotorMixer
-from autopilot.allocation.tilt_allocator import TiltAllocator
+from autopilot.allocation.effectiveness import EffectivenessAllocator
+from autopilot.allocation.rotor_monitor import RotorFailureDetector
 from autopilot.app.physics_link import PhysicsLink, PhysicsLinkTimeout
 from autopilot.app.sensor_frame import StateLineError, parse_state
 from autopilot.commander.commander import Commander
 from autopilot.commander.full_pose import body_rates_from_euler
-from autopilot.control.attitude_math import euler_to_quat
 from autopilot.control.full_pose import FullPoseController, full_pose_config_from_params
 from autopilot.control.os4_controller import Os4Controller, os4_config_from_params
 from autopilot.estimation.truth import TruthEstimator
 from autopilot.mission.store import MissionStore
 from autopilot.params.store import ParamStore, load_schema
-from autopilot.types import ActuatorCommand, SensorFrame
+from autopilot.control.phase import PHASES
+from autopilot.types import (ActuatorCommand, AllocatorStatus, MotorState, SensorFrame, Setpoint,
+                             SetpointKind)
 from sitl.airframe import Airframe
 from sitl.geo import GeoOrigin
 
@@ -54,7 +62,27 @@ def make_estimator(params, origin: GeoOrigin):
 
 CONTROLLERS = {"os4": (Os4Controller, os4_config_from_params),
                "full_pose": (FullPoseController, full_pose_config_from_params)}
-ALLOCATORS = {"fixed_rotor_mixer": FixedRotorMixer, "tilt_modules": TiltAllocator}
+# `fixed_rotor_mixer` and `tilt_modules`: the names older airframe files use
+ALLOCATORS = {"effectiveness": EffectivenessAllocator, "fixed_rotor_mixer": EffectivenessAllocator,
+              "tilt_modules": EffectivenessAllocator}
+
+
+def motor_state(sp: Setpoint, armed: bool) -> MotorState:
+    if not armed:
+        return MotorState.OFF
+    return MotorState.SPIN_ARM if sp.kind == SetpointKind.IDLE else MotorState.RUN
+
+
+def _timed(fn, prof: dict, key: str):
+    """fn, adding its wall time to prof[key] (profiling wraps the stage objects' methods)."""
+    pc = time.perf_counter
+
+    def run(*a):
+        t0 = pc()
+        r = fn(*a)
+        prof[key] += pc() - t0
+        return r
+    return run
 
 
 @dataclass
@@ -82,8 +110,10 @@ class Autopilot:
         ctl_cls, ctl_cfg = CONTROLLERS[airframe.controller]
         self.controller = ctl_cls(airframe, ctl_cfg(self.params))
         self.allocator = ALLOCATORS[airframe.allocator](airframe)
-        self._apply_mixer_limits()
-        self._observe = hasattr(self.allocator, "observe")
+        self.phase = PHASES["hover"]()
+        self.monitor = RotorFailureDetector(self.allocator.rotor_max_speed)
+        for stage in (self.allocator, self.monitor, self.phase):
+            stage.configure(self.params)
         self.missions = MissionStore(opts.state_dir)
         self.commander = Commander(airframe, self.params, origin, self.estimator.name,
                                    missions=self.missions)
@@ -92,7 +122,7 @@ class Autopilot:
         self._report_cache = (-1.0, None)
         self.params.on_change(self._param_changed)
         from autopilot.logs import open_logs
-        self.logs = open_logs(opts.state_dir, meta={"airframe": str(getattr(airframe, "name", "")),
+        self.logs = open_logs(opts.state_dir, meta={"airframe": airframe.name,
                                                     "estimator": self.estimator.name,
                                                     "frame_rate_hz": int(self.params["SCHED_LOOP_RATE"])})
         self.gcs = None
@@ -105,8 +135,14 @@ class Autopilot:
         for w in self.params.load_warnings + self.missions.load_warnings + self.logs.warnings:
             self.commander.say(4, f"Storage: {w}")
         self.frame_rate = int(self.params["SCHED_LOOP_RATE"])
-        self.out: ActuatorCommand = self.allocator.idle(0.0, False)
+        self.out: ActuatorCommand
+        self.status: AllocatorStatus
+        self.out, self.status = self.allocator.idle(0.0, False)
+        self._last_sp: Setpoint | None = None
+        self._reported_failed: frozenset[int] = frozenset()
         self.prof = {k: 0.0 for k in STAGES}
+        if opts.profile_out:
+            self._wrap_for_profile()
         self.frames = 0
         self.reboot = False
         self._defer_logs = False
@@ -115,6 +151,7 @@ class Autopilot:
         self._gcs_now = False
         self._gcs_dt = 0.0
         self._stop = False
+        self._loop_t0: float | None = None
         self._events = None
         if opts.state_dir:
             logdir = Path(opts.state_dir) / "logs"
@@ -122,32 +159,29 @@ class Autopilot:
             self._events = open(logdir / "events.txt", "a", buffering=1)
 
     # ---------------------------------------------------------------- configuration
-    def _apply_mixer_limits(self) -> None:
-        p = self.params
-        if hasattr(self.allocator, "configure"):
-            self.allocator.configure(p)
-        elif hasattr(self.allocator, "set_limits"):
-            self.allocator.set_limits(p["MOT_SPIN_MIN"], p["MOT_SPIN_MAX"], p["MOT_SPIN_ARM"])
+    def _stages(self):
+        return (self.estimator, self.controller, self.phase, self.monitor, self.allocator)
 
     def _param_changed(self, name: str, value: float) -> None:
-        if name.startswith(("OS4_", "PSC_", "ANGLE_MAX", "WPNAV_", "LOIT_", "OMNI_")):
-            cfg = CONTROLLERS[self.af.controller][1](self.params)
-            self.controller.configure(cfg)
-        elif name.startswith(("EST_", "EKF_")) and hasattr(self.estimator, "load_params"):
-            self.estimator.load_params(self.params)
-        elif name.startswith(("MOT_SPIN", "TILT_")):
-            self._apply_mixer_limits()
-        elif name == "AHRS_EKF_TYPE" and not self.commander.armed:
+        if name == "AHRS_EKF_TYPE" and not self.commander.armed:
             self.estimator = make_estimator(self.params, self.origin)
+            if self.opts.profile_out:
+                self.estimator.update = _timed(self.estimator.update, self.prof, "estimator")
             self.commander.estimator_name = self.estimator.name
             self._report_cache = (-1.0, None)
             self.commander.say(6, f"Estimator: {self.estimator.name}")
+            return
+        for stage in self._stages():
+            if name.startswith(stage.param_prefixes):
+                stage.configure(self.params)
 
-    def _report_failures(self, before: frozenset, now: frozenset) -> None:
-        for i in sorted(now - before):
-            self.commander.say(2, f"Motor {i + 1} failed: allocating over the other modules")
-        for i in sorted(before - now):
-            self.commander.say(5, f"Motor {i + 1} back in the allocation")
+    def _wrap_for_profile(self) -> None:
+        """--profile-out: time each stage by wrapping its method (nothing inside step)."""
+        p = self.prof
+        self.estimator.update = _timed(self.estimator.update, p, "estimator")
+        self.commander.update = _timed(self.commander.update, p, "commander")
+        self.controller.update = _timed(self.controller.update, p, "controller")
+        self.allocator.allocate = _timed(self.allocator.allocate, p, "allocator")
 
     def _estimator_report(self) -> dict:
         """Estimator.report() at most at 10 Hz of sim time (telemetry needs no more; the EKF's
@@ -162,10 +196,8 @@ class Autopilot:
     def _attitude_target(self):
         """(q_ned_frd, body-rate feed-forward, thrust 0..1 of max) the controller is tracking,
         for ATTITUDE_TARGET; built on demand (telemetry rate), not per step."""
-        ctl, sp = self.controller, self.commander._last_sp
-        q = getattr(ctl, "last_q_target", None)
-        if q is None:
-            q = euler_to_quat(*ctl.last_attitude_target)
+        ctl, sp = self.controller, self._last_sp
+        q = ctl.attitude_target_q()
         w = sp.omega_ff_frd_rad_s if sp is not None else None
         if w is None:
             r, p, _ = ctl.last_attitude_target
@@ -176,49 +208,30 @@ class Autopilot:
     # ---------------------------------------------------------------- one step
     def step(self, frame: SensorFrame) -> ActuatorCommand:
         """The pipeline for one lockstep frame (see module docstring)."""
-        pc = time.perf_counter
-        prof = self.prof
-        t0 = pc()
+        cm = self.commander
         est = self.estimator.update(frame)
-        t1 = pc()
-        dt = 1.0 / self.frame_rate
-        sp = self.commander.update(frame, est, self.estimator.health(),
-                                   self.controller.last_thrust_n, dt)
-        t2 = pc()
-        wrench = self.controller.update(est, sp)
-        t3 = pc()
-        armed = self.commander.armed
-        alloc = self.allocator
-        if self._observe:
-            before = alloc.failed
-            told = getattr(self.commander, "actuator_failures", None)
-            if told is not None and told != alloc.told_failed:
-                alloc.set_told_failures(told)
-            alloc.observe(frame, armed)
-            if alloc.failed != before:
-                self._report_failures(before, alloc.failed)
-                self.commander.detected_actuator_failures = frozenset(alloc.detected_failed)
-        if sp.kind == 0:      # IDLE
-            out = self.allocator.idle(frame.time_s, armed)
-            self.controller.last_thrust_n = 0.0
-        else:
-            out = self.allocator.allocate(wrench, est, armed)
-            self.controller.report_saturation(out.saturated)
-        rec = (frame, est, sp, wrench, out, self.commander.mode, armed,
+        sp = cm.update(frame, est, self.estimator.health(), self.status.thrust_n,
+                       1.0 / self.frame_rate)
+        phase = self.phase.update(est, sp)
+        fb = self.monitor.update(frame, self.out.rotor_speed_rad_s, cm.actuator_failures, cm.armed)
+        wrench = self.controller.update(est, sp, self.status)
+        self.out, self.status = self.allocator.allocate(wrench, phase, fb,
+                                                        motor_state(sp, cm.armed))
+        self._record(frame, est, sp, wrench, self.out, self.status)
+        return self.out
+
+    def _record(self, frame, est, sp, wrench, out, status) -> None:
+        """Beside the pipeline: the flight log (deferred into the physics wait), the commander's
+        view of the outputs and motor failures (telemetry, health, messages)."""
+        cm = self.commander
+        self._last_sp = sp
+        rec = (frame, est, sp, wrench, out, status, cm.mode, cm.armed,
                self.controller.last_attitude_target, self.estimator)
         if self._defer_logs:
             self._pending_log = rec          # written while the physics steps (run())
         else:
             self.logs.frame(*rec)
-        t4 = pc()
-        prof["estimator"] += t1 - t0
-        prof["commander"] += t2 - t1
-        prof["controller"] += t3 - t2
-        prof["allocator"] += t4 - t3
-        self.commander.note_output(out.pwm_us, out.rotor_speed_rad_s,
-                                   int(100 * max(out.rotor_speed_rad_s or (0.0,))
-                                       / self.af.rotor.max_speed_rad_s))
-        return out
+        cm.note_allocation(out, status)
 
     # ---------------------------------------------------------------- main loop
     def _overlap(self) -> None:
@@ -229,11 +242,9 @@ class Autopilot:
         if rec is not None:
             self.logs.sensor_line(self._pending_raw)
             self.logs.frame(*rec)
-        idle = getattr(self.estimator, "idle_work", None)
-        if idle is not None:
-            t1 = time.perf_counter()
-            idle()                          # e.g. the EKF's covariance prediction
-            self.prof["est_idle"] += time.perf_counter() - t1
+        t1 = time.perf_counter()
+        self.estimator.idle_work()          # e.g. the EKF's covariance prediction
+        self.prof["est_idle"] += time.perf_counter() - t1
         if self._gcs_now:
             self._service_gcs()
         self._gcs_dt = time.perf_counter() - t0
@@ -336,7 +347,8 @@ class Autopilot:
 
     def write_profile(self, path: Path) -> None:
         sim_t = self.commander.time_s
-        wall = time.perf_counter() - getattr(self, "_loop_t0", time.perf_counter())
+        wall = time.perf_counter() - (self._loop_t0 if self._loop_t0 is not None
+                                      else time.perf_counter())
         data = {"frames": self.frames, "sim_time_s": sim_t, "frame_rate_hz": self.frame_rate,
                 "wall_s": wall, "wall_us_per_frame": wall / self.frames * 1e6 if self.frames else 0,
                 "stage_s": self.prof,

@@ -24,7 +24,7 @@ class OfflineLoop:
         self.ap.frame_rate = int(self.ap.params["SCHED_LOOP_RATE"])
         self.frame = None
         self.n = 0
-        self.out = self.ap.allocator.idle(0.0, False)
+        self.out = self.ap.out
 
     def step(self):
         state = self.sim.step_frame(self.out.pwm_us, self.ap.frame_rate)

@@ -143,6 +143,7 @@ class Commander(FullPoseMixin, FailsafeMixin, AutoMixin):
         self._att_rp = (0.0, 0.0)                   # omni roll/pitch reference
         self.actuator_failures: frozenset[int] = frozenset()   # 0-based motors failed (injected)
         self.detected_actuator_failures: frozenset[int] = frozenset()  # found by the allocator
+        self._alloc_failed: frozenset[int] = frozenset()   # rotors out of the allocation
         self._fs_check_t = 0.0
 
     # ------------------------------------------------------------------ helpers
@@ -721,5 +722,15 @@ class Commander(FullPoseMixin, FailsafeMixin, AutoMixin):
         return Setpoint(self.time_s, SetpointKind.POSITION, pos_ned_m=pos, vel_ned_m_s=vel,
                         accel_ned_m_s2=acc, yaw_rad=self._yaw_sp)
 
-    def note_output(self, pwm, rotor, throttle_pct) -> None:
-        self.last_pwm, self.last_rotor, self.throttle_pct = pwm, rotor, throttle_pct
+    def note_allocation(self, out, status) -> None:
+        """The allocation's ActuatorCommand and AllocatorStatus of this step: telemetry, the
+        motor-output health and the motor-failure messages."""
+        self.last_pwm, self.last_rotor = out.pwm_us, out.rotor_speed_rad_s
+        self.throttle_pct = status.throttle_pct
+        self.detected_actuator_failures = status.detected
+        if status.failed != self._alloc_failed:
+            before, self._alloc_failed = self._alloc_failed, status.failed
+            for i in sorted(status.failed - before):
+                self.say(2, f"Motor {i + 1} failed: allocating over the other rotors")
+            for i in sorted(before - status.failed):
+                self.say(5, f"Motor {i + 1} back in the allocation")

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from autopilot.control.attitude_math import euler_to_quat, quat_to_euler, rotate_frd_to_ned
 from autopilot.control.position import G, body_drag_ned
 from autopilot.estimation.quat import quat_conj, quat_mul, rotate_ned_to_frd
-from autopilot.types import Estimate, Setpoint, SetpointKind, Wrench
+from autopilot.types import NO_ALLOCATION_STATUS, AllocatorStatus, Estimate, Setpoint, SetpointKind, Wrench
 from sitl.airframe import Airframe
 
 I_BAND_M = 1.0     # the position integrator runs only within this error of the target
@@ -92,7 +92,10 @@ def position_accel(pos, vel, p_d, v_d, a_d, g: FullPoseGains, integ, use_pos_xy:
 
 
 class FullPoseController:
-    """(estimate, setpoint) -> body wrench, with explicit integrator state."""
+    """(estimate, setpoint) -> body wrench, with explicit integrator state (Controller contract,
+    `autopilot.control.base`)."""
+    param_prefixes = ("OMNI_",)
+    accepts_full_attitude = True
 
     def __init__(self, airframe: Airframe, gains: FullPoseGains):
         self.af = airframe
@@ -109,15 +112,15 @@ class FullPoseController:
         self.last_q_target = (1.0, 0.0, 0.0, 0.0)
         self.last_att_error_rad = 0.0
 
-    def configure(self, gains: FullPoseGains) -> None:
-        self.g = gains
+    def configure(self, params) -> None:
+        self.g = full_pose_config_from_params(params)
 
     def reset(self) -> None:
         self.integ = [0.0, 0.0, 0.0]
         self._last_t = None
 
-    def report_saturation(self, saturated: bool) -> None:
-        self._saturated = saturated
+    def attitude_target_q(self):
+        return self.last_q_target
 
     def _attitude_target(self, sp: Setpoint):
         if sp.kind in (SetpointKind.ATTITUDE, SetpointKind.ATTITUDE_ALT):
@@ -126,7 +129,9 @@ class FullPoseController:
             return sp.q_ned_frd
         return euler_to_quat(0.0, 0.0, sp.yaw_rad)
 
-    def update(self, est: Estimate, sp: Setpoint) -> Wrench:
+    def update(self, est: Estimate, sp: Setpoint,
+               alloc: AllocatorStatus = NO_ALLOCATION_STATUS) -> Wrench:
+        self._saturated = alloc.saturated      # anti-windup: no integration meanwhile
         t = est.time_s
         dt = 0.0 if self._last_t is None else max(0.0, min(0.1, t - self._last_t))
         self._last_t = t

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 from autopilot.control.os4_attitude import Os4AttitudeGains, os4_attitude_torque
 from autopilot.control.position import (G, PositionGains, PositionState, body_drag_ned,
                                         commanded_accel, thrust_vector)
-from autopilot.types import Estimate, Setpoint, SetpointKind, Wrench
+from autopilot.control.attitude_math import euler_to_quat
+from autopilot.types import NO_ALLOCATION_STATUS, AllocatorStatus, Estimate, Setpoint, SetpointKind, Wrench
 from sitl.airframe import Airframe
 
 
@@ -40,6 +41,10 @@ def os4_config_from_params(p) -> Os4Config:
 
 
 class Os4Controller:
+    """Controller contract (`autopilot.control.base.Controller`) for the OS4 laws."""
+    param_prefixes = ("OS4_", "PSC_", "ANGLE_MAX", "WPNAV_", "LOIT_")
+    accepts_full_attitude = False
+
     def __init__(self, airframe: Airframe, config: Os4Config):
         self.af = airframe
         self.cfg = config
@@ -59,19 +64,20 @@ class Os4Controller:
         self.last_thrust_n = 0.0
         self.last_attitude_target = (0.0, 0.0, 0.0)
 
-    def configure(self, config: Os4Config) -> None:
-        self.cfg = config
+    def configure(self, params) -> None:
+        self.cfg = os4_config_from_params(params)
 
     def reset(self) -> None:
         self.state.reset()
         self._last_t = None
         self._delayed_est = None
 
-    def report_saturation(self, saturated: bool) -> None:
-        """Allocation feedback: freeze the integrators while the mixer saturates."""
-        self._saturated = saturated
+    def attitude_target_q(self):
+        return euler_to_quat(*self.last_attitude_target)
 
-    def update(self, est: Estimate, sp: Setpoint) -> Wrench:
+    def update(self, est: Estimate, sp: Setpoint,
+               alloc: AllocatorStatus = NO_ALLOCATION_STATUS) -> Wrench:
+        self._saturated = alloc.saturated      # anti-windup: freeze integrators meanwhile
         if not self.cfg.seed_mode:
             return self._compute(est, sp)
         # seed Sec. VI: discrete controller at 30 Hz, delay on feedback and on actuators
@@ -91,6 +97,7 @@ class Os4Controller:
         pg = self.cfg.pos
         if sp.kind == SetpointKind.IDLE:
             self.state.reset()
+            self.last_thrust_n = 0.0
             return Wrench(t, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
         if sp.kind == SetpointKind.ATTITUDE:
             roll_d, pitch_d = sp.roll_rad, sp.pitch_rad

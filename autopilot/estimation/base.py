@@ -22,7 +22,9 @@ def param_or_default(params, name: str, defaults: dict) -> float:
 
 
 class Estimator(ABC):
+    """The estimator stage's contract."""
     name: str = "base"
+    param_prefixes: tuple[str, ...] = ()      # parameters whose change calls configure()
 
     @abstractmethod
     def update(self, frame: SensorFrame) -> Estimate:
@@ -30,6 +32,12 @@ class Estimator(ABC):
 
     def reset(self) -> None:
         """Forget all state (e.g. after a reboot)."""
+
+    def configure(self, params) -> None:
+        """Re-read this estimator's parameters (those under `param_prefixes`)."""
+
+    def idle_work(self) -> None:
+        """Work the loop runs while the physics steps (e.g. the EKF's covariance prediction)."""
 
     def health(self) -> dict[str, bool]:
         """Which parts of the estimate can be trusted: keys 'attitude', 'position', 'gps'."""

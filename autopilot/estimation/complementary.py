@@ -84,6 +84,11 @@ class ComplementaryEstimator(Estimator):
         self.reset()
 
     # -- configuration ------------------------------------------------------------------------
+    param_prefixes = ("EST_", "EKF_")
+
+    def configure(self, params) -> None:
+        self.load_params(params)
+
     def load_params(self, params) -> None:
         """(Re)read the gains; safe to call between frames (e.g. from a param-change listener)."""
         self.kp_acc = max(0.0, _param(params, "EST_ATT_KP"))

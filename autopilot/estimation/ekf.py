@@ -187,6 +187,11 @@ class EkfEstimator(Estimator):
         self.reset()
 
     # -- configuration ------------------------------------------------------------------------
+    param_prefixes = ("EST_", "EKF_")
+
+    def configure(self, params) -> None:
+        self.load_params(params)
+
     def load_params(self, params) -> None:
         lim = PARAM_INFO
         v = {n: _clamp(_param(params, n), lim[n][0], lim[n][1]) for n in DEFAULTS}

@@ -172,6 +172,9 @@ def _sigma_tuple(rep) -> tuple:
         return _NAN9
 
 
+_NO_STATUS = (False, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
+
+
 class FlightLog(SafeWriter):
     """Fixed-size binary records, one per frame. `frame(...)` never raises."""
     label = "flight log"
@@ -225,9 +228,10 @@ class FlightLog(SafeWriter):
         self._sigma_last = s
         return s
 
-    def frame(self, frame, est, sp, wrench, out, mode: int = 0, armed: bool = False,
+    def frame(self, frame, est, sp, wrench, out, status=None, mode: int = 0, armed: bool = False,
               att_target=NAN3, estimator=None) -> None:
-        """Append one record: SensorFrame, Estimate, Setpoint, Wrench, ActuatorCommand."""
+        """Append one record: SensorFrame, Estimate, Setpoint, Wrench, ActuatorCommand,
+        AllocatorStatus (None: not saturated, every axis met)."""
         if self._f is None:
             return
         now = self.clock()
@@ -247,7 +251,8 @@ class FlightLog(SafeWriter):
                 sp.use_position_xy, sp.use_position_z, *att_target,
                 *wrench.force_frd_n, *wrench.torque_frd_nm,
                 *(rs[:MAX_CHANNELS] + _PAD[len(rs):]), *(pw[:MAX_CHANNELS] + _PAD[len(pw):]),
-                out.saturated, *out.wrench_achieved, mode, armed)
+                *((status.saturated, *status.wrench_achieved) if status is not None
+                  else _NO_STATUS), mode, armed)
         except Exception as exc:
             if not self.warnings or "bad record" not in self.warnings[-1]:
                 self._warn(f"flight log: bad record skipped: {exc!r}")

@@ -85,9 +85,8 @@ class OfflineRecorder:
         L.out = out = ap.step(frame)
         c = ap.commander
         last = self.last
-        logs.frame(frame, last["est"], last["sp"], last["wrench"], out, c.mode, c.armed,
-                   getattr(ap.controller, "last_attitude_target", None) or (float("nan"),) * 3,
-                   ap.estimator)
+        logs.frame(frame, last["est"], last["sp"], last["wrench"], out, ap.status, c.mode,
+                   c.armed, ap.controller.last_attitude_target, ap.estimator)
         return frame
 
     def run_for(self, seconds: float, each=None):

@@ -6,13 +6,14 @@ import math
 import numpy as np
 import pytest
 
+from autopilot.allocation.rotor_monitor import RotorFailureDetector
 from autopilot.allocation.tilt_allocator import TiltAllocator
 from autopilot.app.sensor_frame import parse_state
 from autopilot.control.full_pose import (FullPoseController, attitude_error,
                                          full_pose_config_from_params)
 from autopilot.estimation.truth import TruthEstimator
 from autopilot.params.store import ParamStore, load_schema
-from autopilot.types import Setpoint, SetpointKind
+from autopilot.types import FlightPhase, MotorState, Setpoint, SetpointKind
 from simbridge.simulator import Simulator
 from sitl.airframe import load_airframe
 
@@ -32,11 +33,13 @@ class Loop:
         self.ctl = FullPoseController(self.af, full_pose_config_from_params(p))
         self.alloc = TiltAllocator(self.af)
         self.alloc.configure(p)
+        self.monitor = RotorFailureDetector(self.alloc.rotor_max_speed)
+        self.monitor.configure(p)
         self.n = 1
         f = parse_state(self.sim.step_frame([0.0] * 16, RATE), 1)
         self.z = f.pos_ned_m[2] - alt
         self.sim.set_state(pos_ned=(0.0, 0.0, self.z), rotor_speeds=[self.af.hover_speed_rad_s()] * 4)
-        self.out = self.alloc.idle(0.0, True)
+        self.out, self.status = self.alloc.idle(0.0, True)
         while self.sim.time_s < SETTLE_S:          # servos to hover, transient of the release
             self.step(lambda t: Setpoint(t, SetpointKind.POSITION, pos_ned_m=(0.0, 0.0, self.z)))
 
@@ -45,10 +48,9 @@ class Loop:
         f = parse_state(self.sim.step_frame(self.out.pwm_us, RATE), self.n)
         e = self.est.update(f)
         sp = sp_fn(f.time_s)
-        w = self.ctl.update(e, sp)
-        self.alloc.observe(f, True)
-        self.out = self.alloc.allocate(w, e, True)
-        self.ctl.report_saturation(self.out.saturated)
+        self.fb = self.monitor.update(f, self.out.rotor_speed_rad_s, frozenset(), True)
+        w = self.ctl.update(e, sp, self.status)
+        self.out, self.status = self.alloc.allocate(w, FlightPhase.HOVER, self.fb, MotorState.RUN)
         return f, sp
 
 
@@ -128,7 +130,7 @@ def test_module_failure_detected_and_station_kept(instance):
             err.append(math.dist(f.pos_ned_m, hold.pos_ned_m))
         if f.time_s >= SETTLE_S + 8.0:
             break
-    assert lp.alloc.failed == frozenset({instance - 1})
+    assert lp.fb.failed == frozenset({instance - 1})
     assert max(err) < 0.3
     assert err[-1] < 0.01
 
@@ -145,7 +147,7 @@ def test_detected_failure_reaches_the_commander_health():
     assert "MOTOR_OUTPUTS" in c.status().sensors.healthy
     lp.sim.faults.apply({"motor": {"instance": 4, "mode": "off"}}, lp.sim.time_s)
     lp.run_for(3.0)
-    assert lp.ap.allocator.failed == frozenset({3})
+    assert lp.ap.status.failed == frozenset({3})
     assert any("Motor 4 failed" in text for _, text in c.messages)
     assert "MOTOR_OUTPUTS" not in c.status().sensors.healthy
     assert lp.frame.pos_ned_m[2] < -1.0          # still flying (1.5 m above the start)

@@ -12,8 +12,8 @@ import pytest
 
 from autopilot.logs import FIELDS, RECORD_DTYPE, FlightLog, SensorLog, open_logs, read_flight_log
 from autopilot.logs.flight_log import STRUCT_FORMAT, export_csv
-from autopilot.types import (ActuatorCommand, Estimate, SensorFrame, Setpoint, SetpointKind,
-                             Wrench)
+from autopilot.types import (ActuatorCommand, AllocatorStatus, Estimate, SensorFrame, Setpoint,
+                             SetpointKind, Wrench)
 
 
 def _objs(i: int = 0, n_rotors: int = 4):
@@ -28,9 +28,9 @@ def _objs(i: int = 0, n_rotors: int = 4):
                   use_position_z=False)
     w = Wrench(t, (0.0, 0.0, -14.7), (0.01, -0.02, 0.003))
     out = ActuatorCommand(t, tuple(400.0 + k for k in range(n_rotors)),
-                          tuple(1600.0 + k for k in range(n_rotors)), saturated=bool(i % 2),
-                          wrench_achieved=(1, 1, 0.9, 1, 1, 0.5))
-    return fr, est, sp, w, out
+                          tuple(1600.0 + k for k in range(n_rotors)))
+    st = AllocatorStatus(t, saturated=bool(i % 2), wrench_achieved=(1, 1, 0.9, 1, 1, 0.5))
+    return fr, est, sp, w, out, st
 
 
 class _Sigma:
@@ -62,7 +62,7 @@ def test_write_read_round_trip(tmp_path):
     assert {f["name"]: f["unit"] for f in h["fields"]}["true_pos"] == "m"
     assert len(r) == 21
     assert r["time_s"][5] == 5 / 250 and r["frame_count"][5] == 5
-    fr, est, sp, w, out = _objs(5)
+    fr, est, sp, w, out, st = _objs(5)
     assert tuple(r["true_pos"][5]) == fr.pos_ned_m
     assert tuple(r["true_omega"][5]) == fr.gyro_true_frd_rad_s
     assert tuple(r["est_pos"][5]) == est.pos_ned_m and tuple(r["est_q"][5]) == est.q_ned_frd
@@ -122,7 +122,7 @@ def test_per_frame_cost(tmp_path):
     """Printed for the record; asserted loosely (regressions only). Budget ~8 us / frame."""
     from sitl.jsonlink import encode_state
     logs = open_logs(tmp_path)
-    fr, est, sp, w, out = _objs(1)
+    fr, est, sp, w, out, st = _objs(1)
     raw = encode_state({"timestamp": 1.0, "imu": {"gyro": [0.1] * 3, "accel_body": [0.2] * 3},
                         "position": [1.0, 2.0, 3.0], "velocity": [0.1] * 3,
                         "quaternion": [1.0, 0.0, 0.0, 0.0], "frame_count": 1,
@@ -145,7 +145,7 @@ def test_per_frame_cost(tmp_path):
         t0 = time.perf_counter()
         for _ in range(n):
             line(raw)
-            frame(fr, est, sp, w, out, 4, True, (0.0, 0.0, 0.0), e)
+            frame(fr, est, sp, w, out, st, 4, True, (0.0, 0.0, 0.0), e)
         best = min(best, (time.perf_counter() - t0) / n * 1e6)
     logs.close()
     print(f"\nper-frame logging cost (flight record + sensor line): {best:.2f} us")

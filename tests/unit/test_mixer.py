@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from autopilot.allocation.fixed_rotor_mixer import FixedRotorMixer
-from autopilot.types import Estimate, Wrench
+from autopilot.types import ActuatorFeedback, FlightPhase, MotorState, Wrench
 from sitl.airframe import load_airframe
 
-EST = Estimate(0.0, (0, 0, 0), (0, 0, 0), (1, 0, 0, 0), (0, 0, 0))
+HOVER, FB = FlightPhase.HOVER, ActuatorFeedback(0.0)
 
 
 @pytest.mark.parametrize("name", ["os4", "os4x"])
@@ -44,11 +44,11 @@ def test_hover_thrust_equals_weight_at_expected_rotor_speed():
     af = load_airframe("os4")
     m = FixedRotorMixer(af)
     weight = af.mass_kg * 9.80665
-    out = m.allocate(Wrench(0.0, (0, 0, -weight), (0, 0, 0)), EST, armed=True)
+    out, st = m.allocate(Wrench(0.0, (0, 0, -weight), (0, 0, 0)), HOVER, FB, MotorState.RUN)
     w_hover = math.sqrt(weight / (4 * af.rotor.thrust_coeff_b))
     assert all(w == pytest.approx(w_hover, rel=1e-9) for w in out.rotor_speed_rad_s)
     assert w_hover == pytest.approx(af.hover_speed_rad_s())
-    assert not out.saturated
+    assert not st.saturated
 
 
 def test_saturation_keeps_roll_pitch_and_gives_up_yaw_first():
@@ -60,8 +60,9 @@ def test_saturation_keeps_roll_pitch_and_gives_up_yaw_first():
     got = m.forward(w2)
     assert krp == 1.0 and got[1] == pytest.approx(0.10, rel=1e-6)
     assert ky < 1.0 and got[3] < 0.20
-    out = m.allocate(Wrench(0.0, (0, 0, -weight), (0.10, 0.0, 0.20)), EST, armed=True)
-    assert out.saturated
+    out, st = m.allocate(Wrench(0.0, (0, 0, -weight), (0.10, 0.0, 0.20)), HOVER, FB,
+                         MotorState.RUN)
+    assert st.saturated
     hi = af.rotor.max_speed_rad_s
     assert all(0.15 * hi - 1e-9 <= w <= hi + 1e-9 for w in out.rotor_speed_rad_s)
 
@@ -78,5 +79,5 @@ def test_roll_beyond_authority_is_scaled_not_clipped_per_motor():
 
 def test_disarmed_is_motors_stopped():
     m = FixedRotorMixer(load_airframe("os4"))
-    out = m.allocate(Wrench(0.0, (0, 0, -3.0), (0, 0, 0)), EST, armed=False)
+    out, _ = m.allocate(Wrench(0.0, (0, 0, -3.0), (0, 0, 0)), HOVER, FB, MotorState.OFF)
     assert out.pwm_us == (1000.0,) * 4 and out.rotor_speed_rad_s == (0.0,) * 4

@@ -10,13 +10,14 @@ from autopilot.control.os4_attitude import os4_lyapunov
 from autopilot.control.os4_controller import Os4Controller, os4_config_from_params
 from autopilot.estimation.truth import TruthEstimator
 from autopilot.params.store import ParamStore, load_schema
-from autopilot.types import Setpoint, SetpointKind
+from autopilot.types import ActuatorFeedback, FlightPhase, MotorState, Setpoint, SetpointKind
 from autopilot.app.sensor_frame import parse_state
 from autopilot.vehicle_api import CopterMode
 from sitl.airframe import load_airframe
 from simbridge.simulator import Simulator
 
 RATE = 250
+HOVER, RUN, FB = FlightPhase.HOVER, MotorState.RUN, ActuatorFeedback(0.0)
 
 
 def _attitude_run(params: dict, seconds: float, q0, yaw_d=0.0):
@@ -30,16 +31,15 @@ def _attitude_run(params: dict, seconds: float, q0, yaw_d=0.0):
     w = af.hover_speed_rad_s()
     sim.set_state(pos_ned=(0, 0, -50.0), quat=q0, rotor_speeds=[w] * 4)
     est = TruthEstimator()
-    out = mix.allocate(ctl.update(est.update(parse_state(sim.step_frame([1500] * 4, RATE), 0)),
-                                  Setpoint(0, SetpointKind.IDLE)), None, True)
+    out, st = mix.allocate(ctl.update(est.update(parse_state(sim.step_frame([1500] * 4, RATE), 0)),
+                                      Setpoint(0, SetpointKind.IDLE)), HOVER, FB, RUN)
     vs = []
     z_hold = -50.0
     for i in range(int(seconds * RATE)):
         f = parse_state(sim.step_frame(out.pwm_us, RATE), i)
         e = est.update(f)
         sp = Setpoint(f.time_s, SetpointKind.ATTITUDE_ALT, pos_ned_m=(0, 0, z_hold), yaw_rad=yaw_d)
-        out = mix.allocate(ctl.update(e, sp), e, True)
-        ctl.report_saturation(out.saturated)
+        out, st = mix.allocate(ctl.update(e, sp, st), HOVER, FB, RUN)
         vs.append(os4_lyapunov(e.q_ned_frd, e.omega_frd_rad_s, 0.0, 0.0, yaw_d,
                                p["OS4_ATT_KP_RP"], p["OS4_ATT_KP_Y"]))
     return vs, f

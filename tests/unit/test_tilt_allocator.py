@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from autopilot.allocation.rotor_monitor import RotorFailureDetector
 from autopilot.allocation.tilt_allocator import TiltAllocator
-from autopilot.types import Estimate, SensorFrame, Wrench
+from autopilot.types import ActuatorFeedback, FlightPhase, MotorState, SensorFrame, Wrench
 from sitl.airframe import load_airframe
 
 G = 9.80665
@@ -22,8 +23,12 @@ def alloc(af):
     return TiltAllocator(af)
 
 
-def _est():
-    return Estimate(0.0, (0, 0, 0), (0, 0, 0), (1, 0, 0, 0), (0, 0, 0))
+FB = ActuatorFeedback(0.0)
+
+
+def _alloc(alloc, wrench, fb=FB):
+    """One allocation in flight: (ActuatorCommand, AllocatorStatus)."""
+    return alloc.allocate(wrench, FlightPhase.HOVER, fb, MotorState.RUN)
 
 
 def _weight_body(af, rot: Rotation):
@@ -62,8 +67,8 @@ def test_allocation_then_forward_map_reproduces_wrench(af, alloc):
     rng = np.random.default_rng(3)
     for rot in Rotation.random(100, random_state=4):
         w = np.concatenate([_weight_body(af, rot) + rng.normal(0, 2, 3), rng.normal(0, 0.3, 3)])
-        cmd = alloc.allocate(Wrench(0.0, tuple(w[:3]), tuple(w[3:])), _est(), True)
-        assert not cmd.saturated
+        cmd, st = _alloc(alloc, Wrench(0.0, tuple(w[:3]), tuple(w[3:])))
+        assert not st.saturated
         f = alloc.last_f
         back = alloc.forward(f, alloc.alpha_tgt, alloc.beta_tgt)
         assert np.max(np.abs(back - w)) < 1e-9
@@ -87,7 +92,7 @@ def test_full_turn_about_y_is_continuous(af, alloc):
     for k in range(0, 721):
         rot = Rotation.from_euler("y", 0.5 * k, degrees=True)
         w = np.concatenate([_weight_body(af, rot), np.zeros(3)])
-        alloc.allocate(Wrench(0.0, tuple(w[:3]), tuple(w[3:])), _est(), True)
+        _alloc(alloc, Wrench(0.0, tuple(w[:3]), tuple(w[3:])))
         now = np.array(alloc.alpha_tgt + alloc.beta_tgt)
         if prev is not None:
             assert np.max(np.abs(now - prev)) < math.radians(2.0)
@@ -101,22 +106,22 @@ def test_full_turn_about_y_is_continuous(af, alloc):
 
 def test_saturation_keeps_torque_and_limits(af, alloc):
     w = np.array([0.0, 0.0, -40.0, 0.2, -0.1, 0.05])        # more than 4 x 7.5 N
-    cmd = alloc.allocate(Wrench(0.0, tuple(w[:3]), tuple(w[3:])), _est(), True)
-    assert cmd.saturated
-    assert cmd.wrench_achieved[3] == 1.0 and cmd.wrench_achieved[2] < 1.0
+    cmd, st = _alloc(alloc, Wrench(0.0, tuple(w[:3]), tuple(w[3:])))
+    assert st.saturated
+    assert st.wrench_achieved[3] == 1.0 and st.wrench_achieved[2] < 1.0
     assert max(alloc.last_f) <= alloc.f_max * (1 + 1e-9)
     back = alloc.forward(alloc.last_f, alloc.alpha_tgt, alloc.beta_tgt)
     assert np.allclose(back[3:], w[3:], atol=1e-6)
-    assert np.allclose(back[:3], cmd.wrench_achieved[2] * w[:3], atol=1e-6)
+    assert np.allclose(back[:3], st.wrench_achieved[2] * w[:3], atol=1e-6)
 
 
 @pytest.mark.parametrize("failed", [0, 1, 2, 3])
 def test_one_module_failed_still_hovers(af, alloc, failed):
     alloc.project = False
-    alloc.set_told_failures(frozenset({failed}))
+    told = ActuatorFeedback(0.0, failed=frozenset({failed}))
     w = np.array([0.0, 0.0, -af.mass_kg * G, 0.0, 0.0, 0.0])
-    cmd = alloc.allocate(Wrench(0.0, tuple(w[:3]), tuple(w[3:])), _est(), True)
-    assert not cmd.saturated
+    cmd, st = _alloc(alloc, Wrench(0.0, tuple(w[:3]), tuple(w[3:])), told)
+    assert not st.saturated
     assert alloc.last_f[failed] == 0.0
     back = alloc.forward(alloc.last_f, alloc.alpha_tgt, alloc.beta_tgt)
     assert np.max(np.abs(back - w)) < 1e-9
@@ -132,44 +137,46 @@ def _frame(t, rotor, servos=()):
 
 def test_failure_detected_from_motor_speed_and_recovered(af, alloc):
     w = Wrench(0.0, (0.0, 0.0, -af.mass_kg * G), (0.0, 0.0, 0.0))
+    det = RotorFailureDetector(alloc.rotor_max_speed)
+    fb = FB
     t = 0.0
     for _ in range(50):                       # 0.2 s with motor 3 (index 2) stopped
-        cmd = alloc.allocate(w, _est(), True)
+        cmd, _ = _alloc(alloc, w, fb)
         meas = list(cmd.rotor_speed_rad_s)
         meas[2] = 0.0
         t += 0.004
-        alloc.observe(_frame(t, meas), True)
-    assert alloc.failed == frozenset({2})
-    cmd = alloc.allocate(w, _est(), True)
+        fb = det.update(_frame(t, meas), cmd.rotor_speed_rad_s, frozenset(), True)
+    assert fb.failed == frozenset({2})
+    cmd, _ = _alloc(alloc, w, fb)
     assert alloc.last_f[2] == 0.0 and cmd.rotor_speed_rad_s[2] == alloc.w_arm
     for _ in range(200):                      # the motor follows its idle command again
-        cmd = alloc.allocate(w, _est(), True)
+        cmd, _ = _alloc(alloc, w, fb)
         t += 0.004
-        alloc.observe(_frame(t, cmd.rotor_speed_rad_s), True)
-    assert alloc.failed == frozenset()
+        fb = det.update(_frame(t, cmd.rotor_speed_rad_s), cmd.rotor_speed_rad_s, frozenset(),
+                        True)
+    assert fb.failed == frozenset()
 
 
 def test_projection_on_lagging_servo(af, alloc):
     """With the servos measured 90 deg away from the commanded axis, the rotor does not push."""
     w = Wrench(0.0, (0.0, 0.0, -af.mass_kg * G), (0.0, 0.0, 0.0))
-    alloc.allocate(w, _est(), True)
+    _alloc(alloc, w)
     a = list(alloc.alpha_cmd)
     b = [x + math.pi / 2 for x in alloc.beta_cmd]
-    alloc.observe(_frame(0.0, (600.0,) * 4, tuple(a + b)), True)
-    cmd = alloc.allocate(w, _est(), True)
+    cmd, st = _alloc(alloc, w, ActuatorFeedback(0.0, (600.0,) * 4, tuple(a + b)))
     assert max(alloc.last_f) < 1e-9
-    assert cmd.saturated                       # slewing servos: the wrench is not met
-    alloc.observe(_frame(0.0, (600.0,) * 4, tuple(alloc.alpha_tgt + alloc.beta_tgt)), True)
-    assert not alloc.allocate(w, _est(), True).saturated
+    assert st.saturated                        # slewing servos: the wrench is not met
+    fb = ActuatorFeedback(0.0, (600.0,) * 4, tuple(alloc.alpha_tgt + alloc.beta_tgt))
+    assert not _alloc(alloc, w, fb)[1].saturated
 
 
 def test_idle_points_thrust_up_and_disarmed_centres(af, alloc):
-    cmd = alloc.idle(0.0, True)
+    cmd, _ = alloc.idle(0.0, True)
     for i in range(4):
         d = alloc.tm.thrust_dir_frd(i, alloc.alpha_cmd[i], alloc.beta_cmd[i])
         assert np.allclose(d, (0, 0, -1), atol=1e-12)
     assert cmd.pwm_us[0] > 1000
-    cmd = alloc.idle(0.0, False)
+    cmd, _ = alloc.idle(0.0, False)
     assert cmd.pwm_us[:4] == (1000.0,) * 4 and cmd.pwm_us[4:12] == (1500.0,) * 8
 
 
@@ -193,11 +200,11 @@ def test_ranged_servos_stay_in_range(af):
     for k in range(0, 721):
         rot = Rotation.from_euler("y", 0.5 * k, degrees=True)
         w = np.concatenate([_weight_body(af, rot), np.zeros(3)])
-        cmd = al.allocate(Wrench(0.0, tuple(w[:3]), tuple(w[3:])), _est(), True)
+        cmd, st = _alloc(al, Wrench(0.0, tuple(w[:3]), tuple(w[3:])))
         assert all(lo_a - 1e-9 <= a <= hi_a + 1e-9 for a in al.alpha_tgt)
         assert all(lo_b - 1e-9 <= b <= hi_b + 1e-9 for b in al.beta_tgt)
         back = al.forward(al.last_f, al.alpha_tgt, al.beta_tgt)
         ok = np.max(np.abs(back - w)) < 1e-6
         met += ok
-        assert cmd.saturated == (not ok)
+        assert st.saturated == (not ok)
     assert met > 0.85 * 721

@@ -1,0 +1,113 @@
+"""Effectiveness blocks: the ONE place the autopilot reads an airframe's actuator geometry.
+
+An airframe's actuators become an `EffectivenessLayout`: rotors (each with its own coefficients,
+position, axis, spin and output channel) and hinges carrying a rotor (1 or 2 DOF, with their
+servos' channels, specs and feedback indices). From it `effectiveness_matrix` stacks one block
+of columns per rotor, mapping the virtual inputs v to the body wrench (F_frd, tau_frd) = B v:
+
+  * fixed rotor (one column, v = W^2):      [b a ; b r x a - spin d a]
+    (OS4 eq. 4/6, seed 002 Sec. 4.1: thrust, lever torque and drag torque of rotor i);
+  * rotor on a 1-DOF hinge (two columns, v = the thrust force in the plane the hinge sweeps,
+    on the basis e1 = axis at zero angle, e2 = hinge axis x e1):
+        [E ; (r^ - spin k2 I) E],  E = [e1 e2],  angle = atan2(v2, v1), f = |v|;
+  * rotor on a 2-DOF hinge (three columns, v = the thrust force in the module base frame, seed
+    000 eq. 17-18): [B_i ; (r^ - spin k2 I) B_i], recovered by eq. 16 (`TiltedRotor`).
+k2 = d / b is the drag-to-thrust ratio (the drag term, TILT_ALLOC_DRAG, optional for hinges).
+
+Today's airframes are read from `sitl.airframe.Airframe` (`rotors`, `rotor`) and the tilt
+modules of `sitl.tilt_modules`; nothing else in autopilot/allocation reads the airframe.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sitl.airframe import Airframe
+from sitl.tilt_modules import ServoSpec, tilt_modules_of
+
+
+@dataclass(frozen=True)
+class RotorSpec:
+    """One rotor and its model (thrust f = b W^2 along the axis, drag torque d W^2)."""
+    name: str
+    position_frd_m: tuple[float, float, float]
+    axis_frd: tuple[float, float, float]      # thrust axis at zero hinge angle
+    spin: int                                 # +1: angular velocity along the thrust axis
+    channel: int
+    thrust_coeff_b: float
+    drag_coeff_d: float
+    max_speed_rad_s: float
+
+
+@dataclass(frozen=True)
+class HingeSpec:
+    """A 1- or 2-DOF servo hinge carrying rotor `rotor`.
+
+    dof 2: thrust direction base_frd @ (cos a sin b, sin a, cos a cos b) (seed 000 eq. 16),
+           servos (alpha, beta); dof 1: direction cos(q) basis[:, 0] + sin(q) basis[:, 1]."""
+    name: str
+    rotor: int
+    dof: int
+    basis_frd: np.ndarray                    # 3x3 (dof 2: B_i) or 3x2 (dof 1: [e1 e2])
+    servos: tuple[int, ...]                  # servo indices (dof of them), alpha first
+    specs: tuple[ServoSpec, ...]
+    ideal: bool = False                      # servos follow their command instantly
+
+
+@dataclass(frozen=True)
+class EffectivenessLayout:
+    rotors: tuple[RotorSpec, ...]
+    hinges: tuple[HingeSpec, ...]
+    servo_channels: tuple[int, ...]          # by servo index
+
+    @property
+    def hinge_of(self) -> dict[int, HingeSpec]:
+        return {h.rotor: h for h in self.hinges}
+
+
+def _cross_matrix(p) -> np.ndarray:
+    return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
+
+
+def rotor_block(r: RotorSpec, hinge: HingeSpec | None, hinge_drag: bool = True) -> np.ndarray:
+    """The 6 x k columns of one rotor (k = 1 fixed, 2 or 3 on a hinge); see the module doc."""
+    p = np.asarray(r.position_frd_m, float)
+    if hinge is None:
+        a = np.asarray(r.axis_frd, float)
+        b, d = r.thrust_coeff_b, r.drag_coeff_d
+        return np.concatenate([b * a, b * np.cross(p, a) - r.spin * d * a]).reshape(6, 1)
+    k2 = r.drag_coeff_d / r.thrust_coeff_b if hinge_drag else 0.0
+    e = np.asarray(hinge.basis_frd, float)
+    return np.vstack([e, (_cross_matrix(p) - r.spin * k2 * np.eye(3)) @ e])
+
+
+def effectiveness_matrix(layout: EffectivenessLayout, hinge_drag: bool = True) -> np.ndarray:
+    """B (6 x m): the rotor blocks side by side, in rotor order."""
+    hinges = layout.hinge_of
+    return np.hstack([rotor_block(r, hinges.get(i), hinge_drag)
+                      for i, r in enumerate(layout.rotors)])
+
+
+def layout_of(airframe: Airframe) -> EffectivenessLayout:
+    """The layout of today's airframe files: fixed `rotors`, or 2-DOF `tilt_modules`."""
+    m = airframe.rotor
+    tm = tilt_modules_of(airframe)
+    if tm is None:
+        rotors = tuple(RotorSpec(f"rotor{i + 1}", tuple(r.position_frd_m), tuple(r.axis_frd),
+                                 int(r.spin), int(r.channel), m.thrust_coeff_b, m.drag_coeff_d,
+                                 m.max_speed_rad_s)
+                       for i, r in enumerate(airframe.rotors))
+        return EffectivenessLayout(rotors, (), ())
+    n = tm.n
+    rotors, hinges = [], []
+    for i in range(n):
+        axis = tuple(float(v) for v in tm.base_frd[i][:, 2])
+        rotors.append(RotorSpec(f"rotor{i + 1}", tuple(float(v) for v in tm.positions_frd_m[i]),
+                                axis, int(tm.spin[i]), int(tm.motor_channels[i]),
+                                m.thrust_coeff_b, m.drag_coeff_d, m.max_speed_rad_s))
+        # servo feedback ("servos" key): alpha_1..alpha_n then beta_1..beta_n
+        hinges.append(HingeSpec(f"tilt{i + 1}", i, 2, np.array(tm.base_frd[i], float),
+                                (i, n + i), (tm.alpha_servo, tm.beta_servo), tm.ideal_actuators))
+    return EffectivenessLayout(tuple(rotors), tuple(hinges),
+                               tuple(tm.alpha_channels) + tuple(tm.beta_channels))

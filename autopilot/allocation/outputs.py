@@ -1,0 +1,37 @@
+"""The one output mapper: named actuator values -> servo-packet channels (PWM, microseconds).
+
+Rotor i goes to its own `channel` as throttle PWM of W_i / W_max,i (1000 us = stopped); servo j
+to `servo_channels[j]` as 1500 + 500/pi * wrap(angle) (`sitl.tilt_modules.angle_to_pwm`, the
+convention simbridge decodes). Channels nobody drives are 0 (unset), as ArduPilot's SITL
+packet. Later actuator kinds (joints, surfaces) add their lists here.
+"""
+from __future__ import annotations
+
+from autopilot.allocation.blocks import EffectivenessLayout
+from sitl.jsonlink import throttle_to_pwm
+from sitl.tilt_modules import angle_to_pwm
+
+
+class OutputMapper:
+    def __init__(self, layout: EffectivenessLayout):
+        self.rotor_channels = tuple(r.channel for r in layout.rotors)
+        self.servo_channels = tuple(layout.servo_channels)
+        self.w_max = tuple(r.max_speed_rad_s for r in layout.rotors)
+        used = self.rotor_channels + self.servo_channels
+        if len(set(used)) != len(used) or min(used, default=0) < 0:
+            raise ValueError(f"output channels must be distinct and >= 0: {used}")
+        self.n_channels = max(used) + 1 if used else 0
+        self.names = tuple(r.name for r in layout.rotors) + tuple(
+            f"servo{j + 1}" for j in range(len(self.servo_channels)))
+        self._rotors = tuple(zip(range(len(self.rotor_channels)), self.rotor_channels, self.w_max))
+        self._servos = tuple(enumerate(self.servo_channels))
+
+    def pwm(self, rotor_speed_rad_s, servo_angle_rad=()) -> tuple[float, ...]:
+        out = [0.0] * self.n_channels
+        for i, ch, wm in self._rotors:
+            w = rotor_speed_rad_s[i]
+            out[ch] = throttle_to_pwm(w / wm) if w > 0 else 1000.0
+        if servo_angle_rad:
+            for j, ch in self._servos:
+                out[ch] = angle_to_pwm(servo_angle_rad[j])
+        return tuple(out)
