@@ -1,10 +1,14 @@
-"""2-DOF tilting rotor modules (BioTetra, seed 000): geometry shared by simbridge and autopilot.
+"""2-DOF tilting rotor modules (BioTetra, seed 000): the seed's geometry and the module view of
+an airframe's hinges used by the autopilot's tilt allocator.
 
-One YAML section (`tilt_modules:` in the airframe file) describes them; this module turns it into
-numbers both processes use, so the physics and the allocation cannot disagree.
+The airframe YAML describes each module as one 2-DOF hinge carrying one rotor
+(sitl/components/hinges.py, params/airframes/biotetra.yaml); `tilt_modules_of(af)` presents
+those hinges as the module set of eq. 16-24 (base rotations B_i = the hinge frames, positions
+p_i = the pivots). The seed's own formulas stay here, for the tests that check the YAML's
+numbers against them.
 
 Frames. The seed's body frame is z-up (x forward, y left, z up: Fig. 4). We use FRD, converted
-once here with C = diag(1, -1, -1):
+with C = diag(1, -1, -1):
 
   * Module positions, eq. (1): p_i = l * column i of P, in FRD p_i = C p_i.
   * Module base orientation, eq. (2)/(9): R_i = R_Z((i-1) pi/2) R_Y((-1)^(i-1) gamma) in the
@@ -29,19 +33,17 @@ the vertical (net thrust 4 f cos(gamma) up).
 Recovery (eq. 16, with the printed "arcsin(P_i^a, f_i)" read as the typo it is):
     f = |u|, a = asin(P^b / f), b = atan2(P^a, P^c).
 
-Channels and servo PWM: motor i on `motor_channels[i]` (throttle PWM as any rotor); the alpha /
-beta servo of module i on `alpha_channels[i]` / `beta_channels[i]` with
-    pwm = 1500 + PWM_PER_RAD * wrap(angle),  PWM_PER_RAD = 500 / pi   (1000..2000 <-> -pi..pi).
-A continuous-rotation servo (range None) moves to the equivalent of the commanded angle nearest
-its current one; a ranged servo clamps to its range.
+Servo PWM (the YAML's default `pwm` map): pwm = 1500 + PWM_PER_RAD * wrap(angle),
+PWM_PER_RAD = 500 / pi (1000..2000 <-> -pi..pi). A continuous-rotation servo (no range) moves to
+the equivalent of the commanded angle nearest its current one; a ranged servo clamps to its range.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
-
 import numpy as np
+
+from sitl.components import ServoSpec
 
 COS_GAMMA = math.sqrt(6.0) / 3.0
 SIN_GAMMA = math.sqrt(3.0) / 3.0
@@ -95,8 +97,7 @@ def recover_tilt(u: np.ndarray, eps: float = 1e-12) -> tuple[float, float, float
     return f, math.asin(max(-1.0, min(1.0, pb / f))), math.atan2(pa, pc)
 
 
-def wrap_pi(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+from sitl.components import wrap_pi  # noqa: E402  (re-exported)
 
 
 def angle_to_pwm(angle_rad: float) -> float:
@@ -108,13 +109,6 @@ def pwm_to_angle(pwm_us: float) -> float:
     if pwm_us <= 0.0:
         return 0.0
     return (min(2000.0, max(1000.0, pwm_us)) - PWM_CENTER_US) / PWM_PER_RAD
-
-
-@dataclass(frozen=True)
-class ServoSpec:
-    max_rate_rad_s: float                        # slew-rate limit
-    time_constant_s: float                       # first-order position loop inside the rate limit
-    range_rad: tuple[float, float] | None        # None: continuous rotation (slip ring)
 
 
 @dataclass(frozen=True)
@@ -165,60 +159,45 @@ class TiltModuleSet:
         return np.hstack(cols)
 
 
-def _servo(d: dict, what: str) -> ServoSpec:
-    rng = d.get("range_deg")
-    if rng is not None:
-        lo, hi = (math.radians(float(v)) for v in rng)
-        if not lo < hi:
-            raise ValueError(f"{what}.range_deg must be [lo, hi] with lo < hi")
-        rng = (lo, hi)
-    rate = float(d.get("max_rate_deg_s", 360.0))
-    tc = float(d.get("time_constant_s", 0.02))
-    if not (rate > 0 and tc > 0):
-        raise ValueError(f"{what}: max_rate_deg_s and time_constant_s must be > 0")
-    return ServoSpec(max_rate_rad_s=math.radians(rate), time_constant_s=tc, range_rad=rng)
-
-
-def load_tilt_modules(section: dict[str, Any]) -> TiltModuleSet:
-    """Build the module set from an airframe's `tilt_modules:` section (see biotetra.yaml)."""
-    layout = section.get("layout", "tetrahedron")
-    if layout != "tetrahedron":
-        raise ValueError(f"tilt_modules.layout {layout!r}: only 'tetrahedron' (seed 000) exists")
-    l = float(section["arm_length_m"])
-    if not l > 0:
-        raise ValueError("tilt_modules.arm_length_m must be > 0")
-    p = (C_FLU_TO_FRD @ seed_positions_zup(l)).T
-    base = np.array([C_FLU_TO_FRD @ seed_base_rotation_zup(i) for i in range(4)])
-    spin = tuple(int(s) for s in section.get("spin", (1, -1, 1, -1)))
-    if len(spin) != 4 or any(s not in (-1, 1) for s in spin):
-        raise ValueError("tilt_modules.spin: four values of +1/-1")
-    ch = section.get("channels", {})
-    motor = tuple(int(c) for c in ch.get("motor", (0, 1, 2, 3)))
-    alpha = tuple(int(c) for c in ch.get("alpha", (4, 5, 6, 7)))
-    beta = tuple(int(c) for c in ch.get("beta", (8, 9, 10, 11)))
-    allch = motor + alpha + beta
-    if len(allch) != 12 or len(set(allch)) != 12 or min(allch) < 0 or max(allch) > 15:
-        raise ValueError("tilt_modules.channels: 12 distinct channels in 0..15")
-    m = section.get("moving_mass", {})
-    return TiltModuleSet(
-        arm_length_m=l, positions_frd_m=p, base_frd=base, spin=spin, motor_channels=motor,
-        alpha_channels=alpha, beta_channels=beta,
-        alpha_servo=_servo(section.get("alpha_servo", {}), "tilt_modules.alpha_servo"),
-        beta_servo=_servo(section.get("beta_servo", {}), "tilt_modules.beta_servo"),
-        alpha_stage_mass_kg=float(m.get("alpha_stage_kg", 0.0)),
-        beta_stage_mass_kg=float(m.get("beta_stage_kg", 0.0)),
-        alpha_stage_inertia_kg_m2=float(m.get("alpha_stage_inertia_kg_m2", 0.0)),
-        beta_stage_inertia_kg_m2=float(m.get("beta_stage_inertia_kg_m2", 0.0)),
-        ideal_actuators=bool(section.get("ideal_actuators", False)))
+def _uniform(values, what: str):
+    first = values[0]
+    if any(v != first for v in values[1:]):
+        raise ValueError(f"tilt modules: every module needs the same {what}")
+    return first
 
 
 def tilt_modules_of(airframe) -> TiltModuleSet | None:
-    """The airframe's module set (cached on the frozen Airframe), or None for fixed rotors."""
-    sec = airframe.extra.get("tilt_modules")
-    if sec is None:
+    """The airframe's rotors on 2-DOF hinges as the module set of eq. 16-24 (module i = rotor
+    i; alpha = inner axis, beta = outer axis), or None when no rotor is on a hinge. Every rotor
+    must be on its own 2-DOF hinge, with the same servo and stage data on every module (the
+    allocator's assumption)."""
+    if not any(r.mount for r in airframe.rotors):
         return None
-    cached = airframe.extra.get("_tilt_modules_obj")
-    if cached is None:
-        cached = load_tilt_modules(sec)
-        airframe.extra["_tilt_modules_obj"] = cached
-    return cached
+    hinges = {h.name: h for h in airframe.hinges}
+    mods = []
+    for r in airframe.rotors:
+        h = hinges.get(r.mount) if r.mount else None
+        if h is None or h.dof != 2:
+            raise ValueError(f"{airframe.name}: rotor {r.name} is not on a 2-DOF hinge")
+        mods.append(h)
+    if len({h.name for h in mods}) != len(mods):
+        raise ValueError(f"{airframe.name}: one rotor per tilt module")
+    beta = [h.axes[0] for h in mods]
+    alpha = [h.axes[1] for h in mods]
+    base = np.array([np.asarray(h.frame_frd, float) for h in mods])
+    pos = np.array([h.pivot_frd_m for h in mods], float)
+    return TiltModuleSet(
+        arm_length_m=float(max(np.linalg.norm(p) for p in pos)), positions_frd_m=pos,
+        base_frd=base, spin=tuple(r.spin for r in airframe.rotors),
+        motor_channels=tuple(r.channel for r in airframe.rotors),
+        alpha_channels=tuple(a.channel for a in alpha),
+        beta_channels=tuple(b.channel for b in beta),
+        alpha_servo=_uniform([a.servo for a in alpha], "alpha servo"),
+        beta_servo=_uniform([b.servo for b in beta], "beta servo"),
+        alpha_stage_mass_kg=_uniform([a.stage_mass_kg for a in alpha], "alpha stage mass"),
+        beta_stage_mass_kg=_uniform([b.stage_mass_kg for b in beta], "beta stage mass"),
+        alpha_stage_inertia_kg_m2=_uniform([a.stage_inertia_kg_m2 for a in alpha],
+                                           "alpha stage inertia"),
+        beta_stage_inertia_kg_m2=_uniform([b.stage_inertia_kg_m2 for b in beta],
+                                          "beta stage inertia"),
+        ideal_actuators=_uniform([h.ideal for h in mods], "ideal flag"))

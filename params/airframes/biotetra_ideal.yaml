@@ -5,7 +5,10 @@
 inherit: biotetra
 name: biotetra_ideal
 description: BioTetra (seed 000) with ideal servos and motors, for reproducing the seed's figures
-tilt_modules:
-  ideal_actuators: true
-rotor:
-  motor_time_constant_s: 1.0e-4
+hinges:
+  m1: {ideal: true}
+  m2: {ideal: true}
+  m3: {ideal: true}
+  m4: {ideal: true}
+rotor_models:
+  prop9: {motor_time_constant_s: 1.0e-4}

@@ -22,9 +22,9 @@
 #   - motor time constant 30 ms (eq. 9, tau = R J_t / k_m^2 for a 1724 motor with gearbox).
 name: os4
 description: OS4 micro quadrotor (seed 003), "+" layout, seed rotor numbering
+vehicle: copter                 # mode table: ArduCopter
 mav_type: QUADROTOR            # MAVLink MAV_TYPE name
 frame_class: quad               # ArduPilot FRAME_CLASS meaning: quad
-frame_layout: plus              # plus | x  (geometry generated from arm_length_m)
 controller: os4                 # autopilot control law family (registry in autopilot/control)
 allocator: fixed_rotor_mixer    # autopilot allocation (registry in autopilot/allocation)
 
@@ -32,17 +32,18 @@ mass_kg: 0.235
 inertia_kg_m2: [3.4e-3, 3.4e-3, 6.6e-3]   # principal, about the CoM, FRD
 arm_length_m: 0.20
 
-rotor:
-  thrust_coeff_b: 3.79e-6        # N s^2   (f = b W^2, eq. 6)
-  drag_coeff_d: 9.1e-8           # N m s^2 (tau = d W^2, eq. 4)
-  rotor_inertia_kg_m2: 1.0e-5    # J_r of eq. 5 (gyroscopic and inertial counter-torque)
-  motor_time_constant_s: 0.030   # tau of eq. 9
-  max_speed_rad_s: 600.0         # seed Sec. VI saturation
-  min_speed_rad_s: 0.0
-  idle_speed_rad_s: 60.0         # spin when armed and idle (ArduPilot MOT_SPIN_ARM)
+rotor_models:                    # one model, used by every rotor
+  os4_prop:
+    thrust_coeff_b: 3.79e-6        # N s^2   (f = b W^2, eq. 6)
+    drag_coeff_d: 9.1e-8           # N m s^2 (tau = d W^2, eq. 4)
+    rotor_inertia_kg_m2: 1.0e-5    # J_r of eq. 5 (gyroscopic and inertial counter-torque)
+    motor_time_constant_s: 0.030   # tau of eq. 9
+    max_speed_rad_s: 600.0         # seed Sec. VI saturation
+    min_speed_rad_s: 0.0
+    idle_speed_rad_s: 60.0         # spin when armed and idle (ArduPilot MOT_SPIN_ARM)
 
-# rotors: generated for frame_layout + arm_length_m, or listed explicitly:
-#   - {position_frd_m: [x, y, z], axis_frd: [0, 0, -1], spin: +1|-1}
+# rotors in motor order: {name, position_frd_m: [x, y, z], axis_frd: [0, 0, -1], spin: +1|-1,
+#   channel (0-based, default: the index), model (a rotor_models name), mount (a hinge, or none)}
 # spin = +1: rotor angular velocity along the thrust axis (CCW seen from above for a lifting rotor)
 rotors:
   - {position_frd_m: [0.20, 0.0, 0.0], axis_frd: [0, 0, -1], spin: 1}   # 1 front

@@ -79,8 +79,8 @@ def test_torque_free_rotation_conserves_angular_momentum(os4):
 def test_gyroscopic_torque_conserves_total_angular_momentum(os4):
     """All rotors spinning the same way, no drag torque: R (I omega + sum s J_r W a) is constant."""
     rotors = tuple(dataclasses.replace(r, spin=1) for r in os4.rotors)
-    af = dataclasses.replace(no_drag(os4), rotors=rotors,
-                             rotor=dataclasses.replace(os4.rotor, drag_coeff_d=0.0))
+    af = dataclasses.replace(no_drag(os4), rotors=rotors).with_rotor_model(
+        dataclasses.replace(os4.rotor, drag_coeff_d=0.0))
     w = af.hover_speed_rad_s()
     h = np.array([0, 0, -4 * af.rotor.rotor_inertia_kg_m2 * w])   # s J_r W a, a = (0,0,-1)
     sim = Simulator(af)

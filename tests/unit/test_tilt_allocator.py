@@ -179,12 +179,12 @@ def test_ranged_servos_stay_in_range(af):
     (one of the two branches) the wrench is met exactly, elsewhere saturation is reported.
     Geometry: modules 1 and 3 turn beta through 360 deg at alpha = 0 and cannot use the other
     branch (alpha = 180 deg) there, so each misses a 20 deg wedge: ~89 % of the turn is met."""
-    import copy
     import dataclasses
-    extra = copy.deepcopy({k: v for k, v in af.extra.items() if not k.startswith("_")})
-    extra["tilt_modules"]["alpha_servo"]["range_deg"] = [-100, 100]
-    extra["tilt_modules"]["beta_servo"]["range_deg"] = [-170, 170]
-    ranged = dataclasses.replace(af, extra=extra)
+    hinges = tuple(dataclasses.replace(h, axes=tuple(
+        dataclasses.replace(a, servo=dataclasses.replace(
+            a.servo, range_rad=tuple(np.radians((-100, 100) if a.name == "alpha" else (-170, 170)))))
+        for a in h.axes)) for h in af.hinges)
+    ranged = dataclasses.replace(af, hinges=hinges)
     al = TiltAllocator(ranged)
     al.project = False
     lo_a, hi_a = al.ranges_a

@@ -37,22 +37,23 @@ def bti():
 
 
 def quiet(af, rotor_inertia=None, thrust=None, drag=None):
-    """No body drag; optionally other rotor constants (a fresh copy: the module set is cached
-    in `extra`, which is shared, but it does not depend on the rotor)."""
+    """No body drag; optionally other rotor constants."""
     rm = af.rotor
     rm = dataclasses.replace(
         rm, rotor_inertia_kg_m2=rm.rotor_inertia_kg_m2 if rotor_inertia is None else rotor_inertia,
         thrust_coeff_b=rm.thrust_coeff_b if thrust is None else thrust,
         drag_coeff_d=rm.drag_coeff_d if drag is None else drag)
-    return dataclasses.replace(af, rotor=rm,
+    return dataclasses.replace(af.with_rotor_model(rm),
                                body=dataclasses.replace(af.body, drag_coeff_n_s2_m2=(0, 0, 0)))
 
 
-def variant(tmp_path, **tilt):
-    """biotetra with some tilt_modules keys replaced (a YAML that inherits biotetra)."""
+def variant(tmp_path, alpha_servo=None, beta_servo=None):
+    """biotetra with other alpha/beta servo specs on every module (a YAML that inherits
+    biotetra)."""
+    axes = {k: {"servo": v} for k, v in (("alpha", alpha_servo), ("beta", beta_servo)) if v}
     p = tmp_path / "bt_variant.yaml"
-    p.write_text("inherit: biotetra\nname: bt_variant\ntilt_modules: "
-                 + orjson.dumps(tilt).decode() + "\n")
+    p.write_text("inherit: biotetra\nname: bt_variant\nhinges: " + orjson.dumps(
+        {f"m{i}": {"axes": axes} for i in range(1, 5)}).decode() + "\n")
     return load_airframe(str(p))
 
 
