@@ -14,8 +14,8 @@ of columns per rotor, mapping the virtual inputs v to the body wrench (F_frd, ta
     000 eq. 17-18): [B_i ; (r^ - spin k2 I) B_i], recovered by eq. 16 (`TiltedRotor`).
 k2 = d / b is the drag-to-thrust ratio (the drag term, TILT_ALLOC_DRAG, optional for hinges).
 
-Today's airframes are read from `sitl.airframe.Airframe` (`rotors`, `rotor`) and the tilt
-modules of `sitl.tilt_modules`; nothing else in autopilot/allocation reads the airframe.
+The airframe's components (`sitl/components`: rotors, hinges) are read here; nothing else in
+autopilot/allocation reads the airframe.
 """
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sitl.airframe import Airframe
-from sitl.tilt_modules import ServoSpec, tilt_modules_of
+from sitl.components import PwmMap, ServoSpec
 
 
 @dataclass(frozen=True)
@@ -60,6 +60,7 @@ class EffectivenessLayout:
     rotors: tuple[RotorSpec, ...]
     hinges: tuple[HingeSpec, ...]
     servo_channels: tuple[int, ...]          # by servo index
+    servo_pwm: tuple[PwmMap, ...] = ()       # by servo index (angle <-> PWM)
 
     @property
     def hinge_of(self) -> dict[int, HingeSpec]:
@@ -89,25 +90,50 @@ def effectiveness_matrix(layout: EffectivenessLayout, hinge_drag: bool = True) -
                       for i, r in enumerate(layout.rotors)])
 
 
+def _hinge_basis(h, axis0: np.ndarray) -> np.ndarray:
+    """The virtual-force basis of rotor axis `axis0` (at zero angles) on hinge h.
+
+    2 DOF: v(q) = H R_Y(q_outer) R_X(-q_inner) H^T a0 (sitl/components/hinges.py) with
+    H^T a0 = +-e_z for a rotor perpendicular to both axes at zero: basis +-H, so that
+    v = basis (cos a sin b, sin a, cos a cos b), alpha = q_inner, beta = q_outer (eq. 16).
+    1 DOF: v(q) = Rot(o, q) a0 = cos q a0 + sin q (o x a0) for a0 perpendicular to o."""
+    if h.dof == 2:
+        hm = np.asarray(h.frame_frd, float)
+        c = hm.T @ axis0
+        if abs(abs(c[2]) - 1.0) > 1e-9:
+            raise ValueError(f"hinge {h.name}: the rotor axis must be perpendicular to both "
+                             "hinge axes at zero angles")
+        return hm * float(np.sign(c[2]))
+    o = np.asarray(h.axes[0].axis_frd, float)
+    if abs(float(o @ axis0)) > 1e-9:
+        raise ValueError(f"hinge {h.name}: the rotor axis must be perpendicular to the hinge axis")
+    return np.column_stack([axis0, np.cross(o, axis0)])
+
+
 def layout_of(airframe: Airframe) -> EffectivenessLayout:
-    """The layout of today's airframe files: fixed `rotors`, or 2-DOF `tilt_modules`."""
-    m = airframe.rotor
-    tm = tilt_modules_of(airframe)
-    if tm is None:
-        rotors = tuple(RotorSpec(f"rotor{i + 1}", tuple(r.position_frd_m), tuple(r.axis_frd),
-                                 int(r.spin), int(r.channel), m.thrust_coeff_b, m.drag_coeff_d,
-                                 m.max_speed_rad_s)
-                       for i, r in enumerate(airframe.rotors))
-        return EffectivenessLayout(rotors, (), ())
-    n = tm.n
+    """The layout of an airframe's components (sitl/components): rotors with their own model,
+    channel and `mount`; hinges of 1 or 2 DOF. Servo indices follow the airframe's servo order
+    (every hinge axis in ascending channel, the "servos" feedback order)."""
+    servo_refs = airframe.servos
+    index = {(ref.hinge, ref.index): j for j, ref in enumerate(servo_refs)}
+    hinge_no = {h.name: k for k, h in enumerate(airframe.hinges)}
     rotors, hinges = [], []
-    for i in range(n):
-        axis = tuple(float(v) for v in tm.base_frd[i][:, 2])
-        rotors.append(RotorSpec(f"rotor{i + 1}", tuple(float(v) for v in tm.positions_frd_m[i]),
-                                axis, int(tm.spin[i]), int(tm.motor_channels[i]),
-                                m.thrust_coeff_b, m.drag_coeff_d, m.max_speed_rad_s))
-        # servo feedback ("servos" key): alpha_1..alpha_n then beta_1..beta_n
-        hinges.append(HingeSpec(f"tilt{i + 1}", i, 2, np.array(tm.base_frd[i], float),
-                                (i, n + i), (tm.alpha_servo, tm.beta_servo), tm.ideal_actuators))
+    for i, r in enumerate(airframe.rotors):
+        m = r.model
+        rotors.append(RotorSpec(r.name or f"rotor{i + 1}", tuple(r.position_frd_m),
+                                tuple(r.axis_frd), int(r.spin), int(r.channel), m.thrust_coeff_b,
+                                m.drag_coeff_d, m.max_speed_rad_s))
+        if r.mount is None:
+            continue
+        k = hinge_no[r.mount]
+        h = airframe.hinges[k]
+        basis = _hinge_basis(h, np.asarray(r.axis_frd, float))
+        if h.dof == 2:      # (alpha = inner, beta = outer), as eq. 16 names them
+            servos, axes = (index[(k, 1)], index[(k, 0)]), (h.axes[1], h.axes[0])
+        else:
+            servos, axes = (index[(k, 0)],), (h.axes[0],)
+        hinges.append(HingeSpec(h.name, i, h.dof, basis, servos,
+                                tuple(a.servo for a in axes), bool(h.ideal)))
     return EffectivenessLayout(tuple(rotors), tuple(hinges),
-                               tuple(tm.alpha_channels) + tuple(tm.beta_channels))
+                               tuple(ref.axis.channel for ref in servo_refs),
+                               tuple(ref.axis.pwm for ref in servo_refs))

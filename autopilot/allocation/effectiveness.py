@@ -78,6 +78,7 @@ class EffectivenessAllocator:
         self.set_limits(spin_min, spin_max, spin_arm)
         self._failed: frozenset[int] = _EMPTY
         self.last_f = [0.0] * self.n
+        self.clipped = False                 # box limits cut the priority scheme's result
         self._last_t: float | None = None
         self._build_matrix()
 
@@ -145,6 +146,15 @@ class EffectivenessAllocator:
             self._c_y = [float(v) for v in p[:, 2]]
             self._c_z = [float(v) for v in p[:, 3]]
             self._idx = self._healthy
+            b = self.B[list(self.axes)][:, self._healthy]
+            _, sv, vt = np.linalg.svd(b)
+            rank = int(np.sum(sv > 1e-9 * sv[0])) if sv.size else 0
+            self._null = []                      # null-space directions of B_H (per rotor)
+            for row in vt[rank:]:
+                vec = [0.0] * self.n
+                for k, i in enumerate(self._healthy):
+                    vec[i] = float(row[k])
+                self._null.append(vec)
             self.w2_lo = min((self.w2_lo_i[i] for i in self._healthy), default=0.0)
             self.w2_hi = min((self.w2_hi_i[i] for i in self._healthy), default=0.0)
         else:
@@ -163,6 +173,13 @@ class EffectivenessAllocator:
         w2 = [thrust_n * ct[i] + tx * cx[i] + ty * cy[i] + tz * cz[i] for i in range(self.n)]
         if min(w2[i] for i in n) >= lo and max(w2[i] for i in n) <= hi:
             return w2, (1.0, 1.0, 1.0)          # the usual case: nothing saturates
+        if self._null:                          # more rotors than axes: move in B's null space
+            shifted = self._null_shift(w2)
+            if shifted is not None:
+                return shifted, (1.0, 1.0, 1.0)
+            free = self._yaw_free(thrust_n, tx, ty, tz)
+            if free is not None:
+                return free
         rp = [cx[i] * tx + cy[i] * ty for i in range(self.n)]
         yw = [cz[i] * tz for i in range(self.n)]
         avail = hi - lo
@@ -198,8 +215,77 @@ class EffectivenessAllocator:
         elif t > t_hi:
             t = t_hi
         k_t = t / thrust_n if thrust_n > 1e-9 else 1.0
-        w2 = [min(hi, max(lo, x[i] + t * ct[i])) for i in range(self.n)]
+        w2 = [x[i] + t * ct[i] for i in range(self.n)]
+        tol = 1e-6 * hi
+        self.clipped = any(w2[i] < lo - tol or w2[i] > hi + tol for i in n)
+        w2 = [min(hi, max(lo, v)) for v in w2]
         return w2, (k_t, k_rp, k_y)
+
+    def _yaw_free(self, thrust_n: float, tx: float, ty: float, tz: float):
+        """Thrust, roll and pitch before yaw, within the rotor limits: the bounded least squares
+        min sum_k (c_k (B_k W^2 - d_k))^2 + eps^2 |W^2 - W_c^2|^2, lo <= W^2 <= hi over the
+        healthy rotors, with c = 1e3 on Fz, tau_x, tau_y and 1 on tau_z (rows normalised), the
+        small eps term making the solution unique and continuous in the demand (a rotor lag
+        cannot follow jumps between vertices). For airframes with more rotors than axes (a hexa
+        or octo after a rotor failure)."""
+        from scipy.optimize import lsq_linear
+        idx, lo, hi = self._idx, self.w2_lo, self.w2_hi
+        b = self.B[[2, 3, 4, 5]][:, idx] * hi          # in units of W^2 / hi
+        scale = np.max(np.abs(b), axis=1)
+        scale[scale == 0] = 1.0
+        b = b / scale[:, None]
+        dem = np.array([-thrust_n, tx, ty, tz]) / scale
+        m = len(idx)
+        wts = np.array([1e3, 1e3, 1e3, 1.0])
+        eps = 1e-3
+        centre = min(1.0, max(lo / hi, thrust_n / (scale[0] * m)))
+        a = np.vstack([b * wts[:, None], eps * np.eye(m)])
+        y = np.r_[dem * wts, eps * centre * np.ones(m)]
+        res = lsq_linear(a, y, bounds=(lo / hi, 1.0), method="bvls")
+        if not res.success:
+            return None
+        v = res.x
+        free = (v > lo / hi + 1e-9) & (v < 1.0 - 1e-9)    # polish Fz, tau_x, tau_y exactly on
+        if np.count_nonzero(free) >= 3:                    # the rotors not at a limit
+            b3 = b[:3][:, free]
+            v[free] += np.linalg.pinv(b3) @ (dem[:3] - b[:3] @ v)
+        w2 = [0.0] * self.n
+        for k, i in enumerate(idx):
+            w2[i] = min(hi, max(lo, float(v[k]) * hi))
+        got = (b @ v) * scale
+        want = np.array([-thrust_n, tx, ty, tz])
+        got = got.tolist()
+        k_t = got[0] / want[0] if abs(want[0]) > 1e-9 else 1.0
+        k_rp = min((got[j] / want[j] for j in (1, 2) if abs(want[j]) > 1e-9), default=1.0)
+        k_y = max(0.0, min(1.0, got[3] / tz)) if abs(tz) > 1e-9 else 1.0
+        got = np.asarray(got)
+        self.clipped = bool(np.any(np.abs(got - want) > 1e-6 * np.maximum(np.abs(want), 1e-2)))
+        return w2, (float(k_t), float(k_rp), float(k_y))
+
+    def _null_shift(self, w2: list[float]) -> list[float] | None:
+        """W^2 + sum s_k n_k (B n_k = 0: the same wrench) inside [lo, hi], each s_k the one
+        nearest 0 in its admissible interval, taken direction by direction; None if none fits."""
+        lo, hi, n = self.w2_lo, self.w2_hi, self._idx
+        x = list(w2)
+        for vec in self._null:
+            s_lo, s_hi = -math.inf, math.inf
+            for i in n:
+                c = vec[i]
+                if abs(c) < 1e-12:
+                    if not lo <= x[i] <= hi:
+                        s_lo, s_hi = math.inf, -math.inf
+                    continue
+                a, b = (lo - x[i]) / c, (hi - x[i]) / c
+                if a > b:
+                    a, b = b, a
+                s_lo, s_hi = max(s_lo, a), min(s_hi, b)
+            if s_lo > s_hi:
+                continue
+            s = 0.0 if s_lo <= 0.0 <= s_hi else (s_lo if s_lo > 0.0 else s_hi)
+            x = [x[i] + s * vec[i] for i in range(self.n)]
+        if min(x[i] for i in n) >= lo - 1e-9 * hi and max(x[i] for i in n) <= hi * (1 + 1e-9):
+            return [min(hi, max(lo, v)) for v in x]
+        return None
 
     def _spread(self, x) -> float:
         """Range of W^2 that per-rotor offsets x need once the collective is free."""
@@ -274,13 +360,14 @@ class EffectivenessAllocator:
 
     def _allocate_box(self, wrench: Wrench):
         tx, ty, tz = wrench.torque_frd_nm
+        self.clipped = False
         w2, (k_t, k_rp, k_y) = self.mix(-wrench.force_frd_n[2], tx, ty, tz)
         if self._failed:
             arm = self.w_arm_i
             w = tuple(arm[i] if i in self._failed else math.sqrt(v) for i, v in enumerate(w2))
         else:
             w = tuple(math.sqrt(v) for v in w2)
-        sat = k_rp < 0.999 or k_y < 0.999 or abs(k_t - 1.0) > 1e-3
+        sat = k_rp < 0.999 or k_y < 0.999 or abs(k_t - 1.0) > 1e-3 or self.clipped
         return w, (1.0, 1.0, k_t, k_rp, k_rp, k_y), sat
 
     def _allocate_generic(self, wrench: Wrench):

@@ -1,15 +1,15 @@
 """The one output mapper: named actuator values -> servo-packet channels (PWM, microseconds).
 
 Rotor i goes to its own `channel` as throttle PWM of W_i / W_max,i (1000 us = stopped); servo j
-to `servo_channels[j]` as 1500 + 500/pi * wrap(angle) (`sitl.tilt_modules.angle_to_pwm`, the
+to `servo_channels[j]` through its own PwmMap (center + us_per_rad * wrap(angle), the
 convention simbridge decodes). Channels nobody drives are 0 (unset), as ArduPilot's SITL
 packet. Later actuator kinds (joints, surfaces) add their lists here.
 """
 from __future__ import annotations
 
 from autopilot.allocation.blocks import EffectivenessLayout
+from sitl.components import PwmMap
 from sitl.jsonlink import throttle_to_pwm
-from sitl.tilt_modules import angle_to_pwm
 
 
 class OutputMapper:
@@ -24,7 +24,9 @@ class OutputMapper:
         self.names = tuple(r.name for r in layout.rotors) + tuple(
             f"servo{j + 1}" for j in range(len(self.servo_channels)))
         self._rotors = tuple(zip(range(len(self.rotor_channels)), self.rotor_channels, self.w_max))
-        self._servos = tuple(enumerate(self.servo_channels))
+        maps = tuple(layout.servo_pwm) or (PwmMap(),) * len(self.servo_channels)
+        self._servos = tuple((j, ch, maps[j].angle_to_pwm)
+                             for j, ch in enumerate(self.servo_channels))
 
     def pwm(self, rotor_speed_rad_s, servo_angle_rad=()) -> tuple[float, ...]:
         out = [0.0] * self.n_channels
@@ -32,6 +34,6 @@ class OutputMapper:
             w = rotor_speed_rad_s[i]
             out[ch] = throttle_to_pwm(w / wm) if w > 0 else 1000.0
         if servo_angle_rad:
-            for j, ch in self._servos:
-                out[ch] = angle_to_pwm(servo_angle_rad[j])
+            for j, ch, to_pwm in self._servos:
+                out[ch] = to_pwm(servo_angle_rad[j])
         return tuple(out)
