@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import IntEnum
+from typing import NamedTuple
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
@@ -102,11 +103,11 @@ class Wrench:
     torque_frd_nm: Vec3
 
 
-@dataclass(frozen=True, slots=True)
-class ActuatorCommand:
+class ActuatorCommand(NamedTuple):
     """Allocation output: named actuator values (rotor speeds by rotor index, servo angles by
     servo index) and the servo-packet channels the one output mapper made of them
-    (`autopilot.allocation.outputs.OutputMapper`, honouring each actuator's channel)."""
+    (`autopilot.allocation.outputs.OutputMapper`, honouring each actuator's channel).
+    (A NamedTuple: built every step, immutable.)"""
     time_s: float
     rotor_speed_rad_s: tuple[float, ...]
     pwm_us: tuple[float, ...]
@@ -126,11 +127,10 @@ class MotorState(IntEnum):
     RUN = 2           # flying: allocate the wrench
 
 
-@dataclass(frozen=True, slots=True)
-class ActuatorFeedback:
+class ActuatorFeedback(NamedTuple):
     """Measured actuator state of this frame and the actuator health the failure detector
     derived from it (`autopilot.allocation.rotor_monitor`): the allocator's input besides the
-    wrench."""
+    wrench. (A NamedTuple: built every step, immutable.)"""
     time_s: float
     rotor_speed_rad_s: tuple[float, ...] = ()
     servo_angle_rad: tuple[float, ...] = ()     # by servo index; () without servo feedback
@@ -139,10 +139,10 @@ class ActuatorFeedback:
     suspected: frozenset[int] = frozenset()     # under-performing, not (yet) taken as failed
 
 
-@dataclass(frozen=True, slots=True)
-class AllocatorStatus:
+class AllocatorStatus(NamedTuple):
     """What the allocation reports forward: to the controller (anti-windup) and to the
-    commander (collective thrust for landing detection, motor-output health, telemetry)."""
+    commander (collective thrust for landing detection, motor-output health, telemetry).
+    (A NamedTuple: built every step, immutable.)"""
     time_s: float = 0.0
     saturated: bool = False
     # per wrench axis (Fx, Fy, Fz, Tx, Ty, Tz): achieved / demanded (1.0 = fully met)

@@ -12,6 +12,9 @@ pymavlink, then measures simulated seconds per wall second over a 60 s hover. Pr
 
 `--estimator both` flies truth then the EKF back to back (the machine is shared: compare within
 one run) and prints both factors and the EKF's cost per step (the 'estimator' stage).
+`--tree OLD --tree NEW [--repeat N]` flies the same with each source tree on PYTHONPATH,
+alternating (e.g. a `git worktree` of an older commit against this checkout), and prints the
+factors side by side.
 """
 from __future__ import annotations
 
@@ -35,19 +38,23 @@ def free_udp_port() -> int:
         return s.getsockname()[1]
 
 
-def run(args, estimator: str) -> dict:
+def run(args, estimator: str, tree: str | None = None) -> dict:
     gcs_port = free_udp_port()
     phys_port = 9002 + 10 * args.instance
     tmp = Path(tempfile.mkdtemp(prefix="rtf-"))
     prof = tmp / "profile.json"
     py = sys.executable
+    env = dict(os.environ)
+    if tree:
+        env["PYTHONPATH"] = str(Path(tree).resolve())
     sim_log = open(tmp / "simbridge.log", "w")
     sim = subprocess.Popen([py, "-m", "simbridge.cli", "--airframe", args.airframe,
-                            "--port", str(phys_port)], stderr=sim_log)
+                            "--port", str(phys_port)], stderr=sim_log, env=env)
     autop = subprocess.Popen([py, "-m", "autopilot.cli", "--airframe", args.airframe,
                               "--speedup", "0", "--physics", f"127.0.0.1:{phys_port}",
                               "--mavlink", f"udpout:127.0.0.1:{gcs_port}",
-                              "--state-dir", str(tmp / "state"), "--profile-out", str(prof)])
+                              "--state-dir", str(tmp / "state"), "--profile-out", str(prof)],
+                             env=env)
     m = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=254)
     try:
         m.wait_heartbeat(timeout=30)
@@ -95,13 +102,17 @@ def run(args, estimator: str) -> dict:
     print(f"[{estimator}] hover {t_sim1 - t_sim0:.1f} s simulated in {t_wall1 - t_wall0:.2f} s wall "
           f"(altitude at end {alt:.2f} m)")
     print(f"[{estimator}] real-time factor: {rtf:.1f}x  (target >= 20x)")
-    out = {"rtf": rtf, "estimator_us": float("nan")}
+    out = {"rtf": rtf, "estimator_us": float("nan"), "loop_us": float("nan"),
+           "stages_us": float("nan")}
     if prof.exists():
         p = json.loads(prof.read_text())
         per = p["stage_us_per_frame"]
         wall = p["wall_us_per_frame"]
         idle = per.get("est_idle", 0.0)
         out["estimator_us"] = per.get("estimator", float("nan")) + idle
+        out["loop_us"] = wall
+        out["stages_us"] = sum(per.get(k, 0.0) for k in ("estimator", "commander", "controller",
+                                                           "allocator"))
         print(f"[{estimator}] estimator: {out['estimator_us']:.1f} us per step (AHRS_EKF_TYPE {est}, "
               f"mean over the run) = update() {per.get('estimator', float('nan')):.1f} us + "
               f"{idle:.1f} us deferred (covariance prediction, fusions) done in the overlap (est_idle)")
@@ -128,7 +139,25 @@ def main() -> int:
     ap.add_argument("--estimator", choices=("ekf", "truth", "complementary", "both"),
                     default="ekf", help="AHRS_EKF_TYPE for the run (set over MAVLink before "
                     "arming); both = truth then ekf (default ekf, the vehicle's default)")
+    ap.add_argument("--tree", action="append", default=[],
+                    help="source tree to run (PYTHONPATH); give two or more to compare them")
+    ap.add_argument("--repeat", type=int, default=1, help="rounds over the --tree list")
     args = ap.parse_args()
+    if args.tree:
+        est = "ekf" if args.estimator == "both" else args.estimator
+        res: dict[str, list[dict]] = {t: [] for t in args.tree}
+        for _ in range(args.repeat):
+            for t in args.tree:
+                print(f"--- tree {t}")
+                res[t].append(run(args, est, t))
+        for t, rs in res.items():
+            f = [r["rtf"] for r in rs]
+            loop = ", ".join(f"{r['loop_us']:.1f}" for r in rs)
+            stages = ", ".join(f"{r['stages_us']:.1f}" for r in rs)
+            print(f"tree {t}: real-time factor {', '.join(f'{x:.1f}x' for x in f)} "
+                  f"(mean {sum(f) / len(f):.1f}x); loop {loop} us/frame; autopilot stages "
+                  f"(estimator+commander+controller+allocator) {stages} us/frame")
+        return 0
     if args.estimator != "both":
         run(args, args.estimator)
         return 0

@@ -65,6 +65,9 @@ class EffectivenessAllocator:
         self.rotor_max_speed = tuple(r.max_speed_rad_s for r in lay.rotors)
         self.k1 = tuple(r.thrust_coeff_b for r in lay.rotors)
         self.mapper = OutputMapper(lay)
+        self._all = range(self.n)
+        self._pct = 100.0 / self.rotor_max_speed[0] if len(set(self.rotor_max_speed)) == 1 \
+            else None
         hinge_of = lay.hinge_of
         self.hinged = [make_hinged(hinge_of[i]) if i in hinge_of else None
                        for i in range(self.n)]
@@ -170,8 +173,11 @@ class EffectivenessAllocator:
         ct, cx, cy, cz = self._c_t, self._c_x, self._c_y, self._c_z
         if not n:
             return [0.0] * self.n, (0.0, 0.0, 0.0)
-        w2 = [thrust_n * ct[i] + tx * cx[i] + ty * cy[i] + tz * cz[i] for i in range(self.n)]
-        if min(w2[i] for i in n) >= lo and max(w2[i] for i in n) <= hi:
+        w2 = [thrust_n * ct[i] + tx * cx[i] + ty * cy[i] + tz * cz[i] for i in self._all]
+        if self._failed:
+            if min(w2[i] for i in n) >= lo and max(w2[i] for i in n) <= hi:
+                return w2, (1.0, 1.0, 1.0)
+        elif min(w2) >= lo and max(w2) <= hi:
             return w2, (1.0, 1.0, 1.0)          # the usual case: nothing saturates
         if self._null:                          # more rotors than axes: move in B's null space
             shifted = self._null_shift(w2)
@@ -366,7 +372,8 @@ class EffectivenessAllocator:
             arm = self.w_arm_i
             w = tuple(arm[i] if i in self._failed else math.sqrt(v) for i, v in enumerate(w2))
         else:
-            w = tuple(math.sqrt(v) for v in w2)
+            sq = math.sqrt
+            w = tuple([sq(v) for v in w2])
         sat = k_rp < 0.999 or k_y < 0.999 or abs(k_t - 1.0) > 1e-3 or self.clipped
         return w, (1.0, 1.0, k_t, k_rp, k_rp, k_y), sat
 
@@ -416,8 +423,12 @@ class EffectivenessAllocator:
         return tuple(out)
 
     def _throttle_pct(self, w) -> int:
+        if not w:
+            return 0
+        if self._pct is not None:
+            return int(max(w) * self._pct)
         wm = self.rotor_max_speed
-        return int(100 * max((w[i] / wm[i] for i in range(self.n)), default=0.0))
+        return int(100 * max(w[i] / wm[i] for i in self._all))
 
     def idle(self, time_s: float, armed: bool, fb: ActuatorFeedback | None = None
              ) -> tuple[ActuatorCommand, AllocatorStatus]:

@@ -28,7 +28,15 @@ class OutputMapper:
         self._servos = tuple((j, ch, maps[j].angle_to_pwm)
                              for j, ch in enumerate(self.servo_channels))
 
+        # rotors on channels 0..n-1 in order, one max speed, no servos: the common multirotor
+        self._plain = (self.rotor_channels == tuple(range(len(self.rotor_channels)))
+                       and not self.servo_channels and len(set(self.w_max)) == 1)
+        self._wmax = self.w_max[0] if self.w_max else 1.0
+
     def pwm(self, rotor_speed_rad_s, servo_angle_rad=()) -> tuple[float, ...]:
+        if self._plain:
+            wm = self._wmax
+            return tuple([throttle_to_pwm(w / wm) if w > 0 else 1000.0 for w in rotor_speed_rad_s])
         out = [0.0] * self.n_channels
         for i, ch, wm in self._rotors:
             w = rotor_speed_rad_s[i]

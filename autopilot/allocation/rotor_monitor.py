@@ -27,11 +27,15 @@ class RotorFailureDetector:
         self._under_since: list[float | None] = [None] * self.n
         self._recover_since: list[float | None] = [None] * self.n
         self._told: frozenset[int] = _EMPTY
+        self._quiet = True                   # nothing detected, nothing under-performing
+        self._idx = range(self.n)
+        self._thr = tuple(1.5 * w for w in self.w_min)
 
     def configure(self, params) -> None:
         self.detect = bool(params["TILT_FAIL_DETECT"])
         self.fail_time_s = float(params["TILT_FAIL_TIME"])
         self.w_min = tuple(float(params["MOT_SPIN_MIN"]) * w for w in self.w_max)
+        self._thr = tuple(1.5 * w for w in self.w_min)
 
     def update(self, frame: SensorFrame, commanded_rad_s: tuple[float, ...],
                told: frozenset[int], armed: bool) -> ActuatorFeedback:
@@ -41,6 +45,15 @@ class RotorFailureDetector:
         self._told = told
         meas = frame.rotor_speed_rad_s
         suspected = _EMPTY
+        if self._quiet and self.detect and armed and len(meas) >= self.n \
+                and len(commanded_rad_s) >= self.n:
+            thr = self._thr
+            for i in self._idx:                # the usual case: every rotor follows its command
+                c = commanded_rad_s[i]
+                if c > thr[i] and meas[i] < 0.5 * c:
+                    break
+            else:
+                return ActuatorFeedback(frame.time_s, meas, frame.servo_angle_rad, told)
         if not (self.detect and armed) or len(meas) < self.n or len(commanded_rad_s) < self.n:
             if not armed:
                 self.detected.clear()
@@ -59,7 +72,7 @@ class RotorFailureDetector:
                     else:
                         self._recover_since[i] = None
                     continue
-                if cmd > 1.5 * self.w_min[i] and m < 0.5 * cmd:
+                if cmd > self._thr[i] and m < 0.5 * cmd:
                     if self._under_since[i] is None:
                         self._under_since[i] = t
                     elif t - self._under_since[i] >= self.fail_time_s:
@@ -69,6 +82,7 @@ class RotorFailureDetector:
                     self._under_since[i] = None
             if any(s is not None for s in self._under_since):
                 suspected = frozenset(i for i, s in enumerate(self._under_since) if s is not None)
+        self._quiet = not self.detected and all(u is None for u in self._under_since)
         detected = frozenset(self.detected) if self.detected else _EMPTY
         return ActuatorFeedback(frame.time_s, meas, frame.servo_angle_rad,
                                 told | detected if detected else told, detected, suspected)
