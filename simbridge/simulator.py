@@ -1,18 +1,14 @@
 """One vehicle in one world, stepped a frame at a time (the physics side of the lockstep link).
 
 Rigid body (OS4 eq. 2) integrated by MuJoCo (RK4, world = NED, body = FRD, see model_builder);
-per substep the rotor wrench (actuators.rotors, OS4 eq. 4-10), the gyroscopic torque (eq. 5) and
-body drag (aero.drag) are applied as generalized forces: force in world axes, torque in body axes
-(MuJoCo's free-joint rotational dofs are body-frame), held over the substep. The gyroscopic term
-uses omega extrapolated to mid-substep with the last acceleration, which makes it second order
-(total angular momentum drifts ~3e-6 per second at 1 kHz instead of ~6e-4).
+the airframe's components (simbridge.components: hinges, rotors, body, ...) each contribute
+their wrench every substep through one interface, summed here and applied as generalized
+forces: force in world axes, torque in body axes (MuJoCo's free-joint rotational dofs are
+body-frame), held over the substep. Components get the body rates at mid-substep, extrapolated
+with the last acceleration (second-order gyroscopic terms: total angular momentum drifts ~3e-6
+per second at 1 kHz instead of ~6e-4). Joints of the components (servos) are MuJoCo's.
 Sensors are sampled once per frame. `faults` (simbridge.faults.FaultState) holds the run-time
 sensor and motor faults; scheduled ones are applied at the first frame at or after their time.
-
-Tilt-rotor airframes (`tilt_modules:`, BioTetra seed 000) take `_step_frame_tilt`: the servo
-joints are MuJoCo's (model_builder), the rotor wrench is recomputed every substep on the live
-thrust axes (simbridge.actuators.tilt), and the state gains "servos" (joint angles). Fixed-rotor
-airframes never touch that path.
 """
 from __future__ import annotations
 
@@ -23,10 +19,7 @@ import mujoco
 
 from sitl.airframe import Airframe
 from sitl.geo import DEFAULT_HOME, GeoOrigin
-from sitl.tilt_modules import tilt_modules_of
-from simbridge.actuators import RotorSet
-from simbridge.actuators.tilt import TiltActuators
-from simbridge.aero.drag import body_drag
+from simbridge.components import PHYSICS, FrameInput
 from simbridge.environment.magfield import CANBERRA_NED_GAUSS
 from simbridge.environment.wind import Wind, WindConfig
 from simbridge.faults import FaultState
@@ -61,10 +54,14 @@ class Simulator:
         self._qpos, self._qvel = self.data.qpos, self.data.qvel
         self._qacc, self._qfrc = self.data.qacc, self.data.qfrc_applied
         self._opt = self.model.opt
-        self.rotors = RotorSet(airframe)
-        tm = tilt_modules_of(airframe)
-        self.tilt = None if tm is None else TiltActuators(airframe, tm, self.model,
-                                                          1.0 / physics_rate_hz)
+        self.parts: dict = {}
+        for kind, cls in PHYSICS.items():
+            if cls.present(airframe):
+                self.parts[kind] = cls(airframe, self.model, self.data, 1.0 / physics_rate_hz,
+                                       self.parts)
+        self._comps = list(self.parts.values())
+        self._subs = [c.substep for c in self._comps if c.has_substep]
+        self._frame = FrameInput()
         self.normals = NormalStream(seed)
         n = self.normals
         self.wind = Wind(wind or WindConfig(), n)
@@ -75,7 +72,6 @@ class Simulator:
         self.faults = FaultState(n_motors=airframe.n_rotors)
         for sensor in (self.imu, self.baro, self.mag, self.gps):
             sensor.faults = self.faults
-        self._drag = airframe.body.drag_coeff_n_s2_m2
         self._rates: dict[float, _Substeps] = {}
         self.reset()
 
@@ -91,9 +87,8 @@ class Simulator:
         d.time = 0.0
         mujoco.mj_forward(m, d)
         self.normals.reset()
-        self.rotors.reset()
-        if self.tilt is not None:
-            self.tilt.reset()
+        for c in self._comps:
+            c.reset()
         self.wind.reset()
         self.imu.reset()
         for sensor in (self.baro, self.mag, self.gps, self.battery):
@@ -104,8 +99,9 @@ class Simulator:
     def set_state(self, pos_ned=None, vel_ned=None, quat=None, omega_frd=None,
                   rotor_speeds=None, servo_angles=None) -> None:
         """Place the vehicle (tests, scenarios); unspecified parts keep their value.
-        `servo_angles` (tilt modules: alpha_1..n, beta_1..n [rad]) puts the joints there at rest
-        and makes that the servo target."""
+        `rotor_speeds` [rad/s] in rotor order; `servo_angles` [rad] in servo order (every hinge
+        axis by ascending channel, sitl.components.servo_axes; BioTetra: alpha_1..n,
+        beta_1..n) puts the joints there at rest and makes that the servo target."""
         d = self.data
         if pos_ned is not None:
             d.qpos[0:3] = pos_ned
@@ -115,19 +111,12 @@ class Simulator:
             d.qvel[0:3] = vel_ned
         if omega_frd is not None:
             d.qvel[3:6] = omega_frd
-        if rotor_speeds is not None:
-            self.rotors.reset(rotor_speeds)
-        if self.tilt is not None:
-            self.tilt.resync()
-        if servo_angles is not None:
-            if self.tilt is None:
-                raise ValueError(f"{self.af.name} has no tilt servos")
-            self.tilt.reset(servo_angles)
-            if not self.tilt.ideal:
-                for j, a in enumerate(self.tilt.target):
-                    d.qpos[self.tilt.qadr[j]] = a
-                    d.qvel[self.tilt.vadr[j]] = 0.0
-                    d.ctrl[j] = a
+        given = {k: v for k, v in (("rotor_speeds", rotor_speeds),
+                                   ("servo_angles", servo_angles)) if v is not None}
+        for c in self._comps:
+            c.place(d, given)
+        if given:
+            raise ValueError(f"{self.af.name} has nothing to take {sorted(given)}")
         mujoco.mj_forward(self.model, d)
 
     @property
@@ -146,84 +135,44 @@ class Simulator:
 
     # -- the hot path ------------------------------------------------------------------------
     def step_frame(self, pwm_us, frame_rate_hz: float) -> dict:
-        """Advance one frame with the given PWM [us] per channel; return the JSON state dict."""
-        if self.tilt is not None:
-            return self._step_frame_tilt(pwm_us, frame_rate_hz)
+        """Advance one frame with the given PWM [us] per channel; return the JSON state dict.
+        Every component takes its commands (`begin_frame`), then per substep each adds its
+        wrench (FRD, at the CoM) and MuJoCo steps."""
         ss = self._substeps(frame_rate_hz)
         m, d = self.model, self.data
         if self._opt.timestep != ss.dt:
             self._opt.timestep = ss.dt
-        wn, we, wd = self.wind_ned = self.wind.update(ss.frame_dt)
-        cx, cy, cz = self._drag
         qpos, qvel, qacc, qfrc = self._qpos, self._qvel, self._qacc, self._qfrc
+        fr = self._frame
+        fr.pwm_us, fr.n, fr.dt, fr.frame_dt = pwm_us, ss.n, ss.dt, ss.frame_dt
+        fr.wind_ned = self.wind_ned = self.wind.update(ss.frame_dt)
+        fr.motor_off = self.faults.motor
+        fr.qpos = qpos.tolist()
+        for c in self._comps:
+            c.begin_frame(fr)
         hdt = 0.5 * ss.dt
         step = mujoco.mj_step
-        w_cmd = self.rotors.commands(pwm_us)
-        if self.faults.motor is not None:
-            w_cmd = self._motor_faults(w_cmd)
-        for fx, fy, fz, tx, ty, tz, hx, hy, hz in self.rotors.plan(w_cmd, ss.n, ss.dt):
-            _, _, _, qw, qx, qy, qz = qpos.tolist()
-            vn, ve, vd, p, q, r = qvel.tolist()
-            _, _, _, pd, qd, rd = qacc.tolist()          # omega at mid-substep (gyro term)
-            p += hdt * pd
-            q += hdt * qd
-            r += hdt * rd
-            r00, r01, r02, r10, r11, r12, r20, r21, r22 = quat_to_rot(qw, qx, qy, qz)
-            an, ae, ad = vn - wn, ve - we, vd - wd
-            dx, dy, dz = body_drag(cx, cy, cz, r00 * an + r10 * ae + r20 * ad,
-                                   r01 * an + r11 * ae + r21 * ad, r02 * an + r12 * ae + r22 * ad)
-            fx += dx
-            fy += dy
-            fz += dz
-            qfrc[:] = (r00 * fx + r01 * fy + r02 * fz, r10 * fx + r11 * fy + r12 * fz,
-                       r20 * fx + r21 * fy + r22 * fz,
-                       tx - (q * hz - r * hy), ty - (r * hx - p * hz), tz - (p * hy - q * hx))
-            step(m, d)
-        return self._state(ss.frame_dt)
-
-    def _motor_faults(self, w_cmd: list[float]) -> list[float]:
-        """An off motor (faults.motor, 1-based) gets speed command 0: it spins down."""
-        off = self.faults.motor
-        return [0.0 if k + 1 in off else w for k, w in enumerate(w_cmd)]
-
-    def _step_frame_tilt(self, pwm_us, frame_rate_hz: float) -> dict:
-        """step_frame for tilt modules: per substep the servo controls and the rotor wrench on
-        the live axes (TiltActuators.substep), then drag and the gyroscopic term as above, with
-        the rotors' momentum H and its body-frame rate dH/dt from the module motion."""
-        ss = self._substeps(frame_rate_hz)
-        m, d = self.model, self.data
-        if self._opt.timestep != ss.dt:
-            self._opt.timestep = ss.dt
-        wn, we, wd = self.wind_ned = self.wind.update(ss.frame_dt)
-        cx, cy, cz = self._drag
-        qpos, qvel, qacc, qfrc, ctrl = self._qpos, self._qvel, self._qacc, self._qfrc, d.ctrl
-        hdt = 0.5 * ss.dt
-        step = mujoco.mj_step
-        tilt, rotors = self.tilt, self.rotors
-        tilt.set_commands(pwm_us, qpos.tolist())
-        w_cmd = rotors.commands(pwm_us)
-        if self.faults.motor is not None:
-            w_cmd = self._motor_faults(w_cmd)
-        for w_mid, w_dot in rotors.speed_plan(w_cmd, ss.n, ss.dt):
+        subs = self._subs
+        for k in range(ss.n):
             qp, qv, qa = qpos.tolist(), qvel.tolist(), qacc.tolist()
-            fx, fy, fz, tx, ty, tz, hx, hy, hz, ex, ey, ez = tilt.substep(
-                qp, qv, qa, hdt, w_mid, w_dot, ctrl)
-            qw, qx, qy, qz = qp[3:7]
-            vn, ve, vd, p, q, r = qv[:6]
-            p += hdt * qa[3]
-            q += hdt * qa[4]
-            r += hdt * qa[5]
-            r00, r01, r02, r10, r11, r12, r20, r21, r22 = quat_to_rot(qw, qx, qy, qz)
-            an, ae, ad = vn - wn, ve - we, vd - wd
-            dx, dy, dz = body_drag(cx, cy, cz, r00 * an + r10 * ae + r20 * ad,
-                                   r01 * an + r11 * ae + r21 * ad, r02 * an + r12 * ae + r22 * ad)
-            fx += dx
-            fy += dy
-            fz += dz
+            p = qv[3] + hdt * qa[3]                      # omega at mid-substep (gyro terms)
+            q = qv[4] + hdt * qa[4]
+            r = qv[5] + hdt * qa[5]
+            rot = quat_to_rot(qp[3], qp[4], qp[5], qp[6])
+            fx = fy = fz = tx = ty = tz = 0.0
+            for sub in subs:
+                w = sub(k, qp, qv, qa, p, q, r, rot)
+                if w is not None:
+                    a, b, c, e, f, g = w
+                    fx += a
+                    fy += b
+                    fz += c
+                    tx += e
+                    ty += f
+                    tz += g
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
             qfrc[:6] = (r00 * fx + r01 * fy + r02 * fz, r10 * fx + r11 * fy + r12 * fz,
-                        r20 * fx + r21 * fy + r22 * fz,
-                        tx - (q * hz - r * hy) - ex, ty - (r * hx - p * hz) - ey,
-                        tz - (p * hy - q * hx) - ez)
+                        r20 * fx + r21 * fy + r22 * fz, tx, ty, tz)
             step(m, d)
         return self._state(ss.frame_dt)
 
@@ -256,14 +205,16 @@ class Simulator:
         if gps is not None:
             sensors["gps"] = gps
         bat = self.battery
-        bat.update(self.rotors.shaft_power_w(), frame_dt)
+        power = 0.0
+        for c in self._comps:
+            power += c.power_w()
+        bat.update(power, frame_dt)
         out = {"timestamp": t, "imu": {"gyro": gyro, "accel_body": accel},
                "position": pos, "velocity": vel_ned, "quaternion": [qw, qx, qy, qz],
                "frame_count": 0,
                "battery": {"voltage": bat.voltage, "current": bat.current,
                            "consumed_mah": bat.consumed_mah},
-               "rpm": self.rotors.speeds(), "on_ground": d.ncon > 0,
-               "wind": list(self.wind_ned), "sensors": sensors}
-        if self.tilt is not None:
-            out["servos"] = self.tilt.measured(qp)
+               "on_ground": d.ncon > 0, "wind": list(self.wind_ned), "sensors": sensors}
+        for c in self._comps:
+            out.update(c.measured(qp))
         return out

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from sitl.airframe import Airframe
 from sitl.jsonlink import pwm_to_throttle
 
 
@@ -30,23 +29,38 @@ def esc_speed_command(throttle: float, min_speed: float, max_speed: float) -> fl
     return min(max_speed, max(min_speed, throttle * max_speed))
 
 
-class RotorSet:
-    """Motor states W [rad/s] of all rotors and the wrench map of OS4 eq. 4-6 (geometric form)."""
+def fixed_effectiveness(rotors) -> np.ndarray:
+    """6 x n: column i = b a_i ; b r_i x a_i - s_i d a_i (OS4 eq. 4/6, geometric form)."""
+    cols = []
+    for r in rotors:
+        a = np.asarray(r.axis_frd, float)
+        p = np.asarray(r.position_frd_m, float)
+        b, d = r.model.thrust_coeff_b, r.model.drag_coeff_d
+        cols.append(np.concatenate([b * a, b * np.cross(p, a) - r.spin * d * a]))
+    return np.array(cols).T
 
-    def __init__(self, af: Airframe):
-        rm = af.rotor
-        self.n = af.n_rotors
-        self.channels = [r.channel for r in af.rotors]
+
+class RotorSet:
+    """Motor states W [rad/s] of a set of rotors of one rotor model and the wrench map of OS4
+    eq. 4-6 (geometric form; the axes at zero hinge angles)."""
+
+    def __init__(self, rotors):
+        rotors = tuple(rotors)
+        if len({r.model for r in rotors}) != 1:
+            raise ValueError("a RotorSet holds rotors of one rotor model")
+        rm = rotors[0].model
+        self.n = len(rotors)
+        self.channels = [r.channel for r in rotors]
         self.tau = rm.motor_time_constant_s
         self.min_speed, self.max_speed = rm.min_speed_rad_s, rm.max_speed_rad_s
         self.drag_coeff = rm.drag_coeff_d
-        axes = np.array([r.axis_frd for r in af.rotors], float).reshape(-1, 3)
-        spin = np.array([r.spin for r in af.rotors], float)
+        axes = np.array([r.axis_frd for r in rotors], float).reshape(-1, 3)
+        spin = np.array([r.spin for r in rotors], float)
         jr = rm.rotor_inertia_kg_m2
         m = self.n
         # basis j of a frame (W0^2, W0 Wc, Wc^2, W0 - Wc, W0, Wc) of rotor i -> [F(3) T(3) H(3)]
         basis = np.zeros((6, m, 9))
-        basis[0:3, :, :6] = af.effectiveness_matrix().T            # b a ; b r x a - s d a
+        basis[0:3, :, :6] = fixed_effectiveness(rotors).T           # b a ; b r x a - s d a
         basis[3, :, 3:6] = -(spin * jr)[:, None] * axes             # -s J_r (dW/dt) a
         basis[4:6, :, 6:9] = (spin * jr)[:, None] * axes            # s J_r W a
         self._basis = basis.reshape(6 * m, 9)
@@ -57,11 +71,16 @@ class RotorSet:
     def reset(self, speeds=None) -> None:
         self.speed = [0.0] * self.n if speeds is None else [float(w) for w in speeds]
 
-    def commands(self, pwm_us) -> list[float]:
-        """W_cmd per rotor from the PWM of its channel (missing channel = 0 us = stopped)."""
+    def commands(self, pwm_us, off=None, instances=None) -> list[float]:
+        """W_cmd per rotor from the PWM of its channel (missing channel = 0 us = stopped); a
+        rotor whose 1-based airframe instance (`instances[k]`) is in `off` gets 0 (ESC cut)."""
         npwm, lo, hi = len(pwm_us), self.min_speed, self.max_speed
-        return [esc_speed_command(pwm_to_throttle(pwm_us[c]), lo, hi) if c < npwm else 0.0
-                for c in self.channels]
+        w = [esc_speed_command(pwm_to_throttle(pwm_us[c]), lo, hi) if c < npwm else 0.0
+             for c in self.channels]
+        if off:
+            inst = instances or range(1, self.n + 1)
+            w = [0.0 if k in off else x for k, x in zip(inst, w)]
+        return w
 
     def _coefficients(self, n: int, dt: float) -> tuple[np.ndarray, float]:
         """Per substep k: W_mid = a_k W0 + (1 - a_k) Wc and dW/dt = g_k (W0 - Wc), exactly."""

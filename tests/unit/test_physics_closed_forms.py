@@ -152,7 +152,7 @@ def test_drop_from_1m_lands_without_bounce(os4):
                                                (0, 2, +1), (1, 2, -1)])
 def test_rotor_torque_signs_match_effectiveness_matrix(os4, rotor, axis, sign):
     """OS4 '+' numbering: 4 (left) -> +roll, 2 -> -roll, 1 (front) -> +pitch, 1/3 -> +yaw."""
-    rs = RotorSet(os4)
+    rs = RotorSet(os4.rotors)
     base = 350.0
     w = [base] * 4
     rs.reset(w)
@@ -183,7 +183,7 @@ def test_roll_response_in_flight(os4):
 
 def test_inertial_counter_torque_on_spin_up(os4):
     """Spinning up rotor 1 (spin +1, thrust axis -z): reaction -s J_r dW/dt a = +J_r dW/dt on z."""
-    rs = RotorSet(os4)
+    rs = RotorSet(os4.rotors)
     rs.reset([0.0] * 4)
     out = rs.plan([600.0, 0.0, 0.0, 0.0], 1, 0.001)[0]
     # drag torque -s d W^2 a is +z as well

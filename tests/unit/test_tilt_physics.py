@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from types import SimpleNamespace
 import os
 import re
 import signal
@@ -19,7 +20,8 @@ from sitl.airframe import load_airframe
 from sitl.jsonlink import decode_state, pack_servo
 from sitl.tilt_modules import GAMMA_RAD, angle_to_pwm, recover_tilt, tilt_direction, tilt_modules_of
 from simbridge.frames import quat_to_rot
-from simbridge.model_builder import G, SERVO_VELOCITY_LOOP_S, hub_inertial, stage_inertia
+from simbridge.components.hinges import SERVO_VELOCITY_LOOP_S
+from simbridge.model_builder import G, hub_inertial, mjcf_parts
 from simbridge.simulator import Simulator
 from tests.unit.simbridge_link_fixtures import client, exchange  # noqa: F401
 
@@ -103,6 +105,18 @@ def total_momentum(sim, s, af):
     return sim.data.subtree_angmom[1] + r @ h
 
 
+def _stages(tm):
+    """Stage inertias of a module (the YAML's, above the model's minimum)."""
+    return SimpleNamespace(alpha_inertia_kg_m2=tm.alpha_stage_inertia_kg_m2,
+                           beta_inertia_kg_m2=tm.beta_stage_inertia_kg_m2)
+
+
+def _servo_dof(sim, k):
+    """qvel address of servo k (servo order: alpha_1..4, beta_1..4 = joints m1_alpha..m4_beta)."""
+    name = f"m{k % 4 + 1}_{'alpha' if k < 4 else 'beta'}"
+    return sim.model.jnt_dofadr[mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_JOINT, name)]
+
+
 def servo_reference(x0, target, rate, tc, t_end, dt=1e-5):
     """theta' = sat_rate((target - theta) / tc), finely integrated: the servo model."""
     x, out = x0, []
@@ -131,10 +145,11 @@ def test_hub_is_yaml_minus_moving_stages(bt, bti):
     m = sim.model
     assert m.njnt == 1 + 2 * tm.n and m.nu == 2 * tm.n          # free joint + 2 hinges/module
     moving = tm.alpha_stage_mass_kg + tm.beta_stage_mass_kg
-    m_hub, com, j_hub = hub_inertial(bt, tm)
+    m_hub, com, j_hub = hub_inertial(bt, [mv for p in mjcf_parts(bt, 1e-3).values()
+                                          for mv in p.moving])
     assert m.body_mass[1] == pytest.approx(bt.mass_kg - tm.n * moving, rel=1e-12)
     assert m_hub == pytest.approx(0.71) and np.allclose(com, 0.0, atol=1e-15)
-    st = stage_inertia(tm)
+    st = _stages(tm)
     # regular tetrahedron: sum_i (|p|^2 I - p p^T) = (8/3) l^2 I (seed Sec. II: isotropic)
     expect = bt.inertia_kg_m2[0] - moving * 8 / 3 * tm.arm_length_m ** 2 \
         - tm.n * (st.alpha_inertia_kg_m2 + st.beta_inertia_kg_m2)
@@ -159,8 +174,8 @@ def test_mujoco_joints_turn_the_rotor_to_the_formula_axis(bt):
             z = d.site_xmat[sid].reshape(3, 3)[:, 2]
             assert np.allclose(z, tm.thrust_dir_frd(i, ang[i], ang[4 + i]), atol=1e-12)
             assert np.allclose(d.site_xpos[sid] - d.xpos[1], tm.positions_frd_m[i], atol=1e-12)
-            ja = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"m{i}_alpha")
-            jb = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"m{i}_beta")
+            ja = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"m{i + 1}_alpha")
+            jb = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"m{i + 1}_beta")
             assert np.allclose(d.xaxis[jb], tm.beta_axis_frd(i), atol=1e-12)
             assert np.allclose(d.xaxis[ja], tm.alpha_axis_frd(i, ang[4 + i]), atol=1e-12)
 
@@ -246,7 +261,7 @@ def test_servo_step_respects_rate_limit_and_time_constant(bt, joint):
     angles = [0.0] * 8
     angles[joint] = target
     pwm = pwm_for(af, [0.0] * 4, angles[:4], angles[4:])
-    vadr = sim.tilt.vadr[joint]
+    vadr = _servo_dof(sim, joint)
     got, rates = [], []
     for _ in range(RATE):
         s = sim.step_frame(pwm, RATE)
@@ -278,7 +293,7 @@ def test_servo_range_is_respected(tmp_path):
             peak = max(peak, abs(s["servos"][0]))
         assert s["servos"][0] == pytest.approx(end, abs=1e-6)
     assert peak <= hi + 1e-9
-    jid = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_JOINT, "m0_alpha")
+    jid = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_JOINT, "m1_alpha")
     assert sim.model.jnt_limited[jid] and np.allclose(sim.model.jnt_range[jid], [lo, hi])
 
 
@@ -306,12 +321,12 @@ def test_servo_swing_reacts_on_the_body_and_conserves_momentum(bt):
     sim.set_state(pos_ned=[0, 0, -100.0], vel_ned=[0, 0, 0], omega_frd=[0, 0, 0])
     pwm = pwm_for(af, [0.0] * 4, [0.0] * 4, [math.pi / 2, 0.0, 0.0, 0.0])
     axis = tm.beta_axis_frd(0)
-    st = stage_inertia(tm)
+    st = _stages(tm)
     i_stage = st.alpha_inertia_kg_m2 + st.beta_inertia_kg_m2
     best = (0.0, None)
     for _ in range(RATE // 2):
         s = sim.step_frame(pwm, RATE)
-        qd = sim.data.qvel[sim.tilt.vadr[4]]
+        qd = sim.data.qvel[_servo_dof(sim, 4)]
         if qd > best[0]:
             best = (qd, np.array(s["imu"]["gyro"]))
         assert np.abs(total_momentum(sim, s, af)).max() < 1e-12

@@ -1,0 +1,93 @@
+"""What a physics component is: its share of the MuJoCo model and of every substep.
+
+One class per airframe component kind (sitl/components), registered with `@physics(kind)`:
+
+    mjcf(af, timestep_s) -> MjcfPart     (static) bodies, joints, sites, actuators, the masses
+                                         its bodies move (subtracted from the hub), gear geoms
+    __init__(af, model, data, timestep_s, parts)  bind to the compiled model; `parts` holds the
+                                         components built before it (registration order)
+    reset()                              back to rest
+    place(data, given)                   Simulator.set_state: take the keywords it owns
+    begin_frame(frame)                   once per frame: commands from the PWM (FrameInput)
+    substep(k, qp, qv, qa, p, q, r, rot) -> (fx, fy, fz, tx, ty, tz) | None
+                                         once per substep: its wrench on the body (FRD, at the
+                                         CoM), given qpos/qvel/qacc as lists, the body rates at
+                                         mid-substep and R (FRD -> NED, 9 floats row major)
+    measured(qp) -> dict                 its JSON state keys ("rpm", "servos", ...)
+    power_w() -> float                   electrical load for the battery model
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+
+@dataclass
+class MjcfPart:
+    """A component's share of the MJCF: `children[parent_body]` are XML elements placed in that
+    body (parent "vehicle" = the free body); a body element may hold `{children:NAME}`, filled
+    with NAME's children. `moving` = (mass, position FRD, isotropic inertia) of every moving
+    body, which the hub gives up so the assembly keeps the YAML's mass and inertia."""
+    children: dict[str, list[str]] = field(default_factory=dict)
+    actuators: list[str] = field(default_factory=list)
+    moving: list[tuple[float, tuple[float, float, float], float]] = field(default_factory=list)
+
+    def add(self, parent: str, xml: str) -> None:
+        self.children.setdefault(parent, []).append(xml)
+
+
+@dataclass
+class FrameInput:
+    """One frame's inputs, filled by the Simulator before `begin_frame`."""
+    pwm_us: Any = ()
+    n: int = 1                       # substeps
+    dt: float = 0.001                # substep [s]
+    frame_dt: float = 0.001
+    qpos: list = field(default_factory=list)        # at the frame start
+    wind_ned: tuple = (0.0, 0.0, 0.0)
+    motor_off: frozenset | None = None              # 1-based rotor instances switched off
+
+
+class PhysicsComponent:
+    kind: ClassVar[str] = ""
+    has_substep: ClassVar[bool] = True
+
+    @staticmethod
+    def present(af) -> bool:
+        return True
+
+    @staticmethod
+    def mjcf(af, timestep_s: float) -> MjcfPart:
+        return MjcfPart()
+
+    def reset(self) -> None:
+        pass
+
+    def place(self, data, given: dict) -> None:
+        pass
+
+    def begin_frame(self, frame: FrameInput) -> None:
+        pass
+
+    def substep(self, k, qp, qv, qa, p, q, r, rot):
+        return None
+
+    def measured(self, qp: list) -> dict:
+        return {}
+
+    def power_w(self) -> float:
+        return 0.0
+
+
+PHYSICS: dict[str, type[PhysicsComponent]] = {}
+
+
+def physics(kind: str):
+    """Register the simbridge side of component kind `kind` (parse order = build order)."""
+    def register(cls):
+        if kind in PHYSICS:
+            raise ValueError(f"physics for {kind!r} registered twice")
+        cls.kind = kind
+        PHYSICS[kind] = cls
+        return cls
+    return register

@@ -1,0 +1,45 @@
+"""The body (sitl/components/body.py) in the physics: landing-gear contact spheres and
+quadratic drag F_frd = -c .* v_air |v_air| at the CoM (seed 002: F0(va) = -c0 va|va|),
+v_air = v - wind (NED, rotated into FRD)."""
+from __future__ import annotations
+
+from simbridge.aero.drag import body_drag
+from simbridge.components.base import MjcfPart, PhysicsComponent, physics
+
+CONTACT_SOLREF = "0.004 10"      # time constant [s], damping ratio (overdamped: no rebound)
+CONTACT_SOLIMP = "0.99 0.999 0.001"
+GEAR_FRICTION = "0.8 0.005 0.0001"
+
+
+def _f(v) -> str:
+    return " ".join(repr(float(x)) for x in v)
+
+
+@physics("body")
+class BodyPhysics(PhysicsComponent):
+    @staticmethod
+    def mjcf(af, timestep_s: float) -> MjcfPart:
+        part = MjcfPart()
+        r = af.body.gear_radius_m
+        for i, p in enumerate(af.body.gear_points_frd_m):
+            part.add("vehicle", f'<geom name="gear{i}" type="sphere" size="{r!r}" pos="{_f(p)}" '
+                                f'contype="1" conaffinity="0" condim="3" '
+                                f'friction="{GEAR_FRICTION}" solref="{CONTACT_SOLREF}" '
+                                f'solimp="{CONTACT_SOLIMP}"/>')
+        return part
+
+    def __init__(self, af, model, data, timestep_s: float, parts: dict):
+        self.c = af.body.drag_coeff_n_s2_m2
+        self.wind = (0.0, 0.0, 0.0)
+
+    def begin_frame(self, frame) -> None:
+        self.wind = frame.wind_ned
+
+    def substep(self, k, qp, qv, qa, p, q, r, rot):
+        wn, we, wd = self.wind
+        cx, cy, cz = self.c
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
+        an, ae, ad = qv[0] - wn, qv[1] - we, qv[2] - wd
+        dx, dy, dz = body_drag(cx, cy, cz, r00 * an + r10 * ae + r20 * ad,
+                               r01 * an + r11 * ae + r21 * ad, r02 * an + r12 * ae + r22 * ad)
+        return (dx, dy, dz, 0.0, 0.0, 0.0)

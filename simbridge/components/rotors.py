@@ -1,0 +1,200 @@
+"""Rotors (sitl/components/rotors.py) in the physics: motors and the rotor wrench.
+
+Per rotor i with unit axis a_i, position r_i, spin s_i, speed W_i (OS4 seed 003 eq. 4-10):
+    thrust  b W^2 a,  lever r x f,  drag torque -s d W^2 a,  inertial -s J_r dW/dt a,
+    gyroscopic -omega x H - dH/dt|body with the rotor momentum H = s J_r W a.
+Motors: simbridge.actuators.RotorSet (exact first-order lag over the frame).
+
+Fixed rotors (no `mount`): all state-independent terms of a frame come out of one matrix
+product (`RotorSet.plan`); only -omega x H is left to the substep. Rotors on a hinge (BioTetra,
+seed 000; the tricopter's tail): the axis a(q) = H R_Y(q_outer) R_X(-q_inner) H^T a(0) is
+re-evaluated every substep from the hinge's angles (simbridge.components.hinges: mid-substep
+for the thrust, end of substep for the momentum), written g = H^T a in the hinge frame so that
+    [F; T; H; dH/dt] = blk [u; h; e],  u_i = b W_mid^2 g_i,  h, e: momenta in hinge frames
+(the force and first torque are eq. 17-18's A u with the drag term of eq. 6: T_i = (p_i x -
+s_i d/b) H_i u_i). dH/dt|body is the momentum change over the substep (H_end - H_ref)/dt with
+H_end predicted to second order and H_ref the previous substep's H_end: the impulses telescope,
+total angular momentum (bodies + rotors) does not drift; H in omega x H is (H_ref + H_end)/2.
+The thrust passes through the pivot, so the loads are applied to the hub at the CoM (the servos
+are rigid against rotor loads, their own motion is MuJoCo's).
+
+A rotor whose 1-based instance is in the frame's `motor_off` gets speed command 0 (faults).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from simbridge.actuators.rotors import RotorSet
+from simbridge.components.base import MjcfPart, PhysicsComponent, physics
+from simbridge.components.hinges import carrier_body
+
+
+def _f(v) -> str:
+    return " ".join(repr(float(x)) for x in v)
+
+
+class _Mounted:
+    """The rotors of one model on hinges: live axes from the hinges' angles, the 12 x 9m block."""
+
+    def __init__(self, af, idx, hinges_phys):
+        self.hp = hinges_phys
+        rotors = [af.rotors[i] for i in idx]
+        self.m = m = len(rotors)
+        rm = rotors[0].model
+        self.k1 = rm.thrust_coeff_b
+        k2 = rm.drag_coeff_d / rm.thrust_coeff_b
+        self.sjr = [r.spin * rm.rotor_inertia_kg_m2 for r in rotors]
+        hid = {h.name: n for n, h in enumerate(af.hinges)}
+        self.rows = []            # per rotor: (outer servo, inner servo or -1, vx, vy, vz)
+        blk = np.zeros((12, 9 * m))
+        for c, r in enumerate(rotors):
+            h = af.hinges[hid[r.mount]]
+            base = np.asarray(h.frame_frd, float)
+            jo = hinges_phys.index[(hid[r.mount], 0)]
+            ji = hinges_phys.index[(hid[r.mount], 1)] if h.dof == 2 else -1
+            v = base.T @ np.asarray(r.axis_frd, float)
+            self.rows.append((jo, ji, float(v[0]), float(v[1]), float(v[2])))
+            p = np.asarray(r.position_frd_m, float)
+            px = np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
+            blk[0:3, 3 * c:3 * c + 3] = base
+            blk[3:6, 3 * c:3 * c + 3] = (px - r.spin * k2 * np.eye(3)) @ base
+            blk[6:9, 3 * (m + c):3 * (m + c) + 3] = base
+            blk[9:12, 3 * (2 * m + c):3 * (2 * m + c) + 3] = base
+        self._blk = blk
+        self._vec = np.zeros(9 * m)
+        self._out = np.zeros(12)
+        self.href = None
+
+    def _dirs(self, ang) -> list[float]:
+        out = []
+        cos, sin = math.cos, math.sin
+        for jo, ji, vx, vy, vz in self.rows:
+            b = ang[jo]
+            if ji >= 0:
+                a = ang[ji]
+                ca, sa = cos(a), sin(a)
+                wy, wz = ca * vy + sa * vz, ca * vz - sa * vy
+            else:
+                wy, wz = vy, vz
+            cb, sb = cos(b), sin(b)
+            out += (cb * vx + sb * wz, wy, cb * wz - sb * vx)
+        return out
+
+    def momentum(self, ang, w) -> list[float]:
+        g, out = self._dirs(ang), []
+        for c in range(self.m):
+            k = self.sjr[c] * w[c]
+            out += (k * g[3 * c], k * g[3 * c + 1], k * g[3 * c + 2])
+        return out
+
+    def substep(self, hdt: float, wm: list, wd: list) -> list[float]:
+        """[F(3), T(3), H(3), dH/dt|body(3)] FRD of these rotors over this substep."""
+        hp = self.hp
+        if self.href is None:
+            self.href = self.momentum(hp.start, [w - hdt * r for w, r in zip(wm, wd)])
+        href, k1, sjr = self.href, self.k1, self.sjr
+        gm = self._dirs(hp.mid)
+        ge = gm if hp.end is hp.mid else self._dirs(hp.end)
+        inv_dt = 0.5 / hdt
+        u, h, e, hend = [], [], [], []
+        for c in range(self.m):
+            w = wm[c]
+            k = k1 * w * w
+            j = 3 * c
+            u += (k * gm[j], k * gm[j + 1], k * gm[j + 2])
+            k = sjr[c] * (w + hdt * wd[c])
+            ex, ey, ez = k * ge[j], k * ge[j + 1], k * ge[j + 2]
+            rx, ry, rz = href[j], href[j + 1], href[j + 2]
+            hend += (ex, ey, ez)
+            h += (0.5 * (ex + rx), 0.5 * (ey + ry), 0.5 * (ez + rz))
+            e += ((ex - rx) * inv_dt, (ey - ry) * inv_dt, (ez - rz) * inv_dt)
+        self.href = hend
+        vec = self._vec
+        vec[:] = u + h + e
+        np.dot(self._blk, vec, out=self._out)
+        return self._out.tolist()
+
+
+@physics("rotors")
+class RotorPhysics(PhysicsComponent):
+    @staticmethod
+    def mjcf(af, timestep_s: float) -> MjcfPart:
+        part = MjcfPart()
+        for i, r in enumerate(af.rotors):
+            parent = carrier_body(af, r.mount)
+            pos = r.position_frd_m if parent == "vehicle" else \
+                [a - b for a, b in zip(r.position_frd_m, af.hinge(r.mount).pivot_frd_m)]
+            part.add(parent, f'<site name="rotor{i}" type="cylinder" size="0.05 0.003" '
+                             f'pos="{_f(pos)}" zaxis="{_f(r.axis_frd)}" rgba="0.2 0.6 1 0.4"/>')
+        return part
+
+    def __init__(self, af, model, data, timestep_s: float, parts: dict):
+        self.n = af.n_rotors
+        groups: dict = {}
+        for i, r in enumerate(af.rotors):
+            groups.setdefault((r.mount is not None, r.model), []).append(i)
+        hp = parts.get("hinges")
+        # (indices, 1-based instances, RotorSet, _Mounted or None)
+        self.groups = [(idx, [i + 1 for i in idx], RotorSet([af.rotors[i] for i in idx]),
+                        _Mounted(af, idx, hp) if mounted else None)
+                       for (mounted, _), idx in groups.items()]
+        self._single_fixed = len(self.groups) == 1 and self.groups[0][3] is None
+        self._plans: list = []
+        self.hdt = 0.5 * timestep_s
+
+    def reset(self) -> None:
+        for _, _, rs, mt in self.groups:
+            rs.reset()
+            if mt is not None:
+                mt.href = None
+
+    def place(self, data, given: dict) -> None:
+        """`rotor_speeds` (rotor order); any placement forgets the rotor-momentum reference."""
+        w = given.pop("rotor_speeds", None)
+        for idx, _, rs, mt in self.groups:
+            if w is not None:
+                rs.reset([w[i] for i in idx])
+            if mt is not None:
+                mt.href = None
+
+    def begin_frame(self, frame) -> None:
+        off = frame.motor_off
+        self.hdt = 0.5 * frame.dt
+        self._plans = [
+            (rs.plan if mt is None else rs.speed_plan)(rs.commands(frame.pwm_us, off, inst),
+                                                       frame.n, frame.dt)
+            for _, inst, rs, mt in self.groups]
+
+    def substep(self, k, qp, qv, qa, p, q, r, rot):
+        if self._single_fixed:
+            fx, fy, fz, tx, ty, tz, hx, hy, hz = self._plans[0][k]
+            return (fx, fy, fz, tx - (q * hz - r * hy), ty - (r * hx - p * hz),
+                    tz - (p * hy - q * hx))
+        fx = fy = fz = tx = ty = tz = hx = hy = hz = ex = ey = ez = 0.0
+        for (_, _, _, mt), plan in zip(self.groups, self._plans):
+            if mt is None:
+                a = plan[k]
+                fx += a[0]; fy += a[1]; fz += a[2]; tx += a[3]; ty += a[4]; tz += a[5]  # noqa: E702
+                hx += a[6]; hy += a[7]; hz += a[8]                                       # noqa: E702
+            else:
+                wm, wd = plan[k]
+                a = mt.substep(self.hdt, wm, wd)
+                fx += a[0]; fy += a[1]; fz += a[2]; tx += a[3]; ty += a[4]; tz += a[5]  # noqa: E702
+                hx += a[6]; hy += a[7]; hz += a[8]; ex += a[9]; ey += a[10]; ez += a[11]  # noqa: E702
+        return (fx, fy, fz, tx - (q * hz - r * hy) - ex, ty - (r * hx - p * hz) - ey,
+                tz - (p * hy - q * hx) - ez)
+
+    def speeds(self) -> list[float]:
+        out = [0.0] * self.n
+        for idx, _, rs, _ in self.groups:
+            for i, w in zip(idx, rs.speed):
+                out[i] = w
+        return out
+
+    def measured(self, qp: list) -> dict:
+        return {"rpm": self.speeds()}
+
+    def power_w(self) -> float:
+        return sum(rs.shaft_power_w() for _, _, rs, _ in self.groups)
