@@ -1,13 +1,15 @@
 #!/usr/bin/env python3
 """Microseconds per simbridge `Simulator.step_frame` (250 frames/s, 1 kHz physics: 4 substeps),
-in the air (rotors near hover, servos moving) and on the ground, per airframe.
+in the air (rotors near hover, servos moving) and on the ground, per airframe, in CPU time of
+the process (time.process_time: less disturbed by the other processes of a shared machine).
 
     python benchmarks/simbridge_step.py [--airframes os4,biotetra] [--frames 2000]
     python benchmarks/simbridge_step.py --compare /path/to/other/checkout
 
 `--compare TREE` runs the same measurement on another checkout (e.g. a `git worktree` of an
 older commit) alternately with this one, several rounds, in one run on the same machine, and
-prints both medians (the machine is shared: compare within one run).
+prints both (each figure: the least-disturbed block of 100 frames, best of the rounds; the
+machine is shared: compare within one run).
 """
 from __future__ import annotations
 
@@ -15,7 +17,6 @@ import argparse
 import json
 import math
 import os
-import statistics
 import subprocess
 import sys
 import time
@@ -38,7 +39,7 @@ def measure(airframes: list[str], frames: int) -> dict:
             sim.reset()
             if where == "air":
                 sim.set_state(pos_ned=[0, 0, -50.0])
-            t = 0.0
+            t, blocks = 0.0, []
             for k in range(frames):
                 pwm = [0.0] * 16
                 for i in range(n):
@@ -46,10 +47,13 @@ def measure(airframes: list[str], frames: int) -> dict:
                         else 1000.0 + 1000.0 * w / 600.0 if where == "air" else 1000.0
                 for j, ch in enumerate(servo_ch):
                     pwm[ch] = 1500.0 + 100.0 * math.sin(0.01 * k + j)
-                t0 = time.perf_counter()
+                t0 = time.process_time()
                 sim.step_frame(pwm, 250)
-                t += time.perf_counter() - t0
-            res[where] = 1e6 * t / frames
+                t += time.process_time() - t0
+                if (k + 1) % 100 == 0:
+                    blocks.append(t / 100)
+                    t = 0.0
+            res[where] = 1e6 * min(blocks)      # least-disturbed block of 100 frames
         out[name] = res
     return out
 
@@ -82,7 +86,7 @@ def main() -> int:
     print(f"{'airframe':16s} {'where':7s} " + " ".join(f"{k + ' [us]':>12s}" for k in trees))
     for name in names:
         for where in ("air", "ground"):
-            vals = [statistics.median(r[name][where] for r in runs[k]) for k in trees]
+            vals = [min(r[name][where] for r in runs[k]) for k in trees]
             print(f"{name:16s} {where:7s} " + " ".join(f"{v:12.1f}" for v in vals))
     return 0
 

@@ -19,7 +19,7 @@ import mujoco
 
 from sitl.airframe import Airframe
 from sitl.geo import DEFAULT_HOME, GeoOrigin
-from simbridge.components import PHYSICS, FrameInput
+from simbridge.components import PHYSICS, FrameInput, PhysicsComponent
 from simbridge.environment.magfield import CANBERRA_NED_GAUSS
 from simbridge.environment.wind import Wind, WindConfig
 from simbridge.faults import FaultState
@@ -33,6 +33,10 @@ from simbridge.sensors.mag import Mag
 from simbridge.sensors.noise import NormalStream
 
 SETTLE_S = 1.0   # reset() lets the vehicle settle on its gear, then restarts the clock at 0
+
+
+def _no_wrench(*_):
+    return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -60,7 +64,14 @@ class Simulator:
                 self.parts[kind] = cls(airframe, self.model, self.data, 1.0 / physics_rate_hz,
                                        self.parts)
         self._comps = list(self.parts.values())
-        self._subs = [c.substep for c in self._comps if c.has_substep]
+        base = PhysicsComponent
+        self._measured = [c.measured for c in self._comps if type(c).measured is not base.measured]
+        self._power = [c.power_w for c in self._comps if type(c).power_w is not base.power_w]
+        self._begin = [c.begin_frame for c in self._comps
+                       if type(c).begin_frame is not base.begin_frame]
+        self._pre = [c.substep for c in self._comps if c.has_substep and not c.has_wrench]
+        wrenches = [c.substep for c in self._comps if c.has_substep and c.has_wrench]
+        self._w0, self._wrest = (wrenches[0], wrenches[1:]) if wrenches else (_no_wrench, [])
         self._frame = FrameInput()
         self.normals = NormalStream(seed)
         n = self.normals
@@ -148,28 +159,31 @@ class Simulator:
         fr.wind_ned = self.wind_ned = self.wind.update(ss.frame_dt)
         fr.motor_off = self.faults.motor
         fr.qpos = qpos.tolist()
-        for c in self._comps:
-            c.begin_frame(fr)
+        for begin in self._begin:
+            begin(fr)
         hdt = 0.5 * ss.dt
         step = mujoco.mj_step
-        subs = self._subs
+        pre, w0, wrest = self._pre, self._w0, self._wrest
         for k in range(ss.n):
             qp, qv, qa = qpos.tolist(), qvel.tolist(), qacc.tolist()
-            p = qv[3] + hdt * qa[3]                      # omega at mid-substep (gyro terms)
-            q = qv[4] + hdt * qa[4]
-            r = qv[5] + hdt * qa[5]
-            rot = quat_to_rot(qp[3], qp[4], qp[5], qp[6])
-            fx = fy = fz = tx = ty = tz = 0.0
-            for sub in subs:
-                w = sub(k, qp, qv, qa, p, q, r, rot)
-                if w is not None:
-                    a, b, c, e, f, g = w
-                    fx += a
-                    fy += b
-                    fz += c
-                    tx += e
-                    ty += f
-                    tz += g
+            _, _, _, p, q, r = qv[:6]
+            _, _, _, pd, qd, rd = qa[:6]
+            p += hdt * pd                                # omega at mid-substep (gyro terms)
+            q += hdt * qd
+            r += hdt * rd
+            _, _, _, qw, qx, qy, qz = qp[:7]
+            rot = quat_to_rot(qw, qx, qy, qz)
+            for fn in pre:                               # state-only parts first (joints)
+                fn(k, qp, qv, qa, p, q, r, rot)
+            fx, fy, fz, tx, ty, tz = w0(k, qp, qv, qa, p, q, r, rot)
+            for fn in wrest:
+                a, b, c, e, f, g = fn(k, qp, qv, qa, p, q, r, rot)
+                fx += a
+                fy += b
+                fz += c
+                tx += e
+                ty += f
+                tz += g
             r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
             qfrc[:6] = (r00 * fx + r01 * fy + r02 * fz, r10 * fx + r11 * fy + r12 * fz,
                         r20 * fx + r21 * fy + r22 * fz, tx, ty, tz)
@@ -206,8 +220,8 @@ class Simulator:
             sensors["gps"] = gps
         bat = self.battery
         power = 0.0
-        for c in self._comps:
-            power += c.power_w()
+        for pw in self._power:
+            power += pw()
         bat.update(power, frame_dt)
         out = {"timestamp": t, "imu": {"gyro": gyro, "accel_body": accel},
                "position": pos, "velocity": vel_ned, "quaternion": [qw, qx, qy, qz],
@@ -215,6 +229,6 @@ class Simulator:
                "battery": {"voltage": bat.voltage, "current": bat.current,
                            "consumed_mah": bat.consumed_mah},
                "on_ground": d.ncon > 0, "wind": list(self.wind_ned), "sensors": sensors}
-        for c in self._comps:
-            out.update(c.measured(qp))
+        for meas in self._measured:
+            out.update(meas(qp))
         return out

@@ -9,7 +9,8 @@ One class per airframe component kind (sitl/components), registered with `@physi
     reset()                              back to rest
     place(data, given)                   Simulator.set_state: take the keywords it owns
     begin_frame(frame)                   once per frame: commands from the PWM (FrameInput)
-    substep(k, qp, qv, qa, p, q, r, rot) -> (fx, fy, fz, tx, ty, tz) | None
+    substep(k, qp, qv, qa, p, q, r, rot) -> (fx, fy, fz, tx, ty, tz), or None when the
+                                         class sets has_wrench = False (state only, e.g. joints)
                                          once per substep: its wrench on the body (FRD, at the
                                          CoM), given qpos/qvel/qacc as lists, the body rates at
                                          mid-substep and R (FRD -> NED, 9 floats row major)
@@ -50,7 +51,8 @@ class FrameInput:
 
 class PhysicsComponent:
     kind: ClassVar[str] = ""
-    has_substep: ClassVar[bool] = True
+    has_substep: bool = True         # substep is called at all
+    has_wrench: bool = True          # substep returns a wrench (False: it returns None)
 
     @staticmethod
     def present(af) -> bool:

@@ -1,9 +1,8 @@
 """The body (sitl/components/body.py) in the physics: landing-gear contact spheres and
-quadratic drag F_frd = -c .* v_air |v_air| at the CoM (seed 002: F0(va) = -c0 va|va|),
-v_air = v - wind (NED, rotated into FRD)."""
+quadratic drag F_frd = -c .* v_air |v_air| at the CoM (seed 002: F0(va) = -c0 va|va|,
+simbridge.aero.drag.body_drag, inlined in the substep), v_air = v - wind (NED, into FRD)."""
 from __future__ import annotations
 
-from simbridge.aero.drag import body_drag
 from simbridge.components.base import MjcfPart, PhysicsComponent, physics
 
 CONTACT_SOLREF = "0.004 10"      # time constant [s], damping ratio (overdamped: no rebound)
@@ -40,6 +39,7 @@ class BodyPhysics(PhysicsComponent):
         cx, cy, cz = self.c
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
         an, ae, ad = qv[0] - wn, qv[1] - we, qv[2] - wd
-        dx, dy, dz = body_drag(cx, cy, cz, r00 * an + r10 * ae + r20 * ad,
-                               r01 * an + r11 * ae + r21 * ad, r02 * an + r12 * ae + r22 * ad)
-        return (dx, dy, dz, 0.0, 0.0, 0.0)
+        u = r00 * an + r10 * ae + r20 * ad          # air-relative velocity, FRD
+        v = r01 * an + r11 * ae + r21 * ad
+        w = r02 * an + r12 * ae + r22 * ad
+        return (-cx * u * abs(u), -cy * v * abs(v), -cz * w * abs(w), 0.0, 0.0, 0.0)  # body_drag

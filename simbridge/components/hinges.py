@@ -78,6 +78,7 @@ def servo_gains(hinge, k: int, timestep_s: float) -> ServoGains:
 
 @physics("hinges")
 class HingePhysics(PhysicsComponent):
+    has_wrench = False                  # the joint torques are MuJoCo's actuators
     @staticmethod
     def present(af) -> bool:
         return bool(af.hinges)
@@ -142,6 +143,8 @@ class HingePhysics(PhysicsComponent):
         self._jl = [(j, self.qadr[j], self.vadr[j], self.lead[j]) for j in self._joints]
         self._ideal_j = [j for j in range(self.n) if self.ideal[j]]
         self.has_substep = bool(self._joints)
+        self._cmd = [(j, ch, (pw.center_us, pw.us_per_rad), rng) for j, (ch, pw, rng)
+                     in enumerate(zip(self.channels, self.pwm, self.ranges))]
         self._a1 = self._a0 + len(self._joints)
         self._ctrl = data.ctrl
         self.reset()
@@ -186,9 +189,10 @@ class HingePhysics(PhysicsComponent):
         qp = frame.qpos
         cur = self.current(qp)
         pwm, npwm, tgt = frame.pwm_us, len(frame.pwm_us), self.target
-        for j, ch in enumerate(self.channels):
-            c = self.pwm[j].pwm_to_angle(pwm[ch]) if ch < npwm else 0.0
-            rng = self.ranges[j]
+        for j, ch, (c0, k), rng in self._cmd:
+            # PwmMap.pwm_to_angle, inlined: unset (0 us) -> 0 rad, else clamped to 1000..2000
+            x = pwm[ch] if ch < npwm else 0.0
+            c = 0.0 if x <= 0.0 else (min(2000.0, max(1000.0, x)) - c0) / k
             if rng is None:
                 c = cur[j] + wrap_pi(c - cur[j])
             else:

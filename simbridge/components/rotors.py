@@ -95,21 +95,38 @@ class _Mounted:
         if self.href is None:
             self.href = self.momentum(hp.start, [w - hdt * r for w, r in zip(wm, wd)])
         href, k1, sjr = self.href, self.k1, self.sjr
-        gm = self._dirs(hp.mid)
-        ge = gm if hp.end is hp.mid else self._dirs(hp.end)
+        mid, end = hp.mid, hp.end
+        cos, sin = math.cos, math.sin
         inv_dt = 0.5 / hdt
         u, h, e, hend = [], [], [], []
-        for c in range(self.m):
+        j = 0
+        for c, (jo, ji, vx, vy, vz) in enumerate(self.rows):
+            # live axis in the hinge frame, g = R_Y(b) R_X(-a) v: at mid-substep (thrust) ...
+            b = mid[jo]
+            if ji >= 0:
+                a = mid[ji]
+                ca, sa = cos(a), sin(a)
+                wy, wz = ca * vy + sa * vz, ca * vz - sa * vy
+            else:
+                wy, wz = vy, vz
+            cb, sb = cos(b), sin(b)
             w = wm[c]
             k = k1 * w * w
-            j = 3 * c
-            u += (k * gm[j], k * gm[j + 1], k * gm[j + 2])
+            u += (k * (cb * vx + sb * wz), k * wy, k * (cb * wz - sb * vx))
+            # ... and at the end of the substep (rotor momentum)
+            b = end[jo]
+            if ji >= 0:
+                a = end[ji]
+                ca, sa = cos(a), sin(a)
+                wy, wz = ca * vy + sa * vz, ca * vz - sa * vy
+            cb, sb = cos(b), sin(b)
             k = sjr[c] * (w + hdt * wd[c])
-            ex, ey, ez = k * ge[j], k * ge[j + 1], k * ge[j + 2]
+            ex, ey, ez = k * (cb * vx + sb * wz), k * wy, k * (cb * wz - sb * vx)
             rx, ry, rz = href[j], href[j + 1], href[j + 2]
             hend += (ex, ey, ez)
             h += (0.5 * (ex + rx), 0.5 * (ey + ry), 0.5 * (ez + rz))
             e += ((ex - rx) * inv_dt, (ey - ry) * inv_dt, (ez - rz) * inv_dt)
+            j += 3
         self.href = hend
         vec = self._vec
         vec[:] = u + h + e
@@ -142,6 +159,7 @@ class RotorPhysics(PhysicsComponent):
                        for (mounted, _), idx in groups.items()]
         self._single_fixed = len(self.groups) == 1 and self.groups[0][3] is None
         self._plans: list = []
+        self._plan0: list = []
         self.hdt = 0.5 * timestep_s
 
     def reset(self) -> None:
@@ -162,6 +180,10 @@ class RotorPhysics(PhysicsComponent):
     def begin_frame(self, frame) -> None:
         off = frame.motor_off
         self.hdt = 0.5 * frame.dt
+        if self._single_fixed:
+            _, inst, rs, _ = self.groups[0]
+            self._plan0 = rs.plan(rs.commands(frame.pwm_us, off, inst), frame.n, frame.dt)
+            return
         self._plans = [
             (rs.plan if mt is None else rs.speed_plan)(rs.commands(frame.pwm_us, off, inst),
                                                        frame.n, frame.dt)
@@ -169,7 +191,7 @@ class RotorPhysics(PhysicsComponent):
 
     def substep(self, k, qp, qv, qa, p, q, r, rot):
         if self._single_fixed:
-            fx, fy, fz, tx, ty, tz, hx, hy, hz = self._plans[0][k]
+            fx, fy, fz, tx, ty, tz, hx, hy, hz = self._plan0[k]
             return (fx, fy, fz, tx - (q * hz - r * hy), ty - (r * hx - p * hz),
                     tz - (p * hy - q * hx))
         fx = fy = fz = tx = ty = tz = hx = hy = hz = ex = ey = ez = 0.0
@@ -197,4 +219,7 @@ class RotorPhysics(PhysicsComponent):
         return {"rpm": self.speeds()}
 
     def power_w(self) -> float:
-        return sum(rs.shaft_power_w() for _, _, rs, _ in self.groups)
+        p = 0.0
+        for g in self.groups:
+            p += g[2].shaft_power_w()
+        return p
