@@ -85,3 +85,28 @@ def test_ideal_variant_inherits(tm):
     ideal = load_airframe("biotetra_ideal")
     assert tilt_modules_of(ideal).ideal_actuators and not tm.ideal_actuators
     assert ideal.mass_kg == load_airframe("biotetra").mass_kg
+
+
+@pytest.mark.parametrize("name", ["biotetra", "biotetra_ideal", "biotetra_rtk"])
+def test_yaml_hinges_are_the_seeds_eq1_eq2_geometry(name):
+    """The numbers written in biotetra.yaml (four 2-DOF hinges, one rotor each) are eq. (1)'s
+    positions and eq. (2)'s base rotations converted to FRD: pivot = C l P_i, beta (outer) axis
+    B_i e_y, alpha (inner) axis -B_i e_x, rotor axis B_i e_z, B_i = C R_i; and the live rotor
+    axis of the generic hinge formula equals eq. (16)'s B_i g(alpha, beta)."""
+    from sitl.tilt_modules import C_FLU_TO_FRD, seed_positions_zup
+    af = load_airframe(name)
+    p = (C_FLU_TO_FRD @ seed_positions_zup(0.25)).T
+    rng = np.random.default_rng(2)
+    for i, (r, h) in enumerate(zip(af.rotors, af.hinges)):
+        b = C_FLU_TO_FRD @ seed_base_rotation_zup(i)
+        assert r.mount == h.name and h.dof == 2
+        assert np.allclose(h.pivot_frd_m, p[i], atol=1e-15)
+        assert np.allclose(r.position_frd_m, p[i], atol=1e-15)
+        assert np.allclose(h.axes[0].axis_frd, b[:, 1], atol=1e-15)        # beta, outer
+        assert np.allclose(h.axes[1].axis_frd, -b[:, 0], atol=1e-15)       # alpha, inner
+        assert np.allclose(r.axis_frd, b[:, 2], atol=1e-15)
+        assert np.allclose(h.frame_frd, b, atol=1e-15)
+        for _ in range(5):
+            al, be = rng.uniform(-3.1, 3.1, 2)
+            assert np.allclose(h.rotation([be, al]) @ r.axis_frd, b @ tilt_direction(al, be),
+                               atol=1e-12)
