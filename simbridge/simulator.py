@@ -157,6 +157,7 @@ class Simulator:
         fr = self._frame
         fr.pwm_us, fr.n, fr.dt, fr.frame_dt = pwm_us, ss.n, ss.dt, ss.frame_dt
         fr.wind_ned = self.wind_ned = self.wind.update(ss.frame_dt)
+        wn, we, wd = self.wind_ned
         fr.motor_off = self.faults.motor
         fr.qpos = qpos.tolist()
         for begin in self._begin:
@@ -172,19 +173,21 @@ class Simulator:
             q += hdt * qd
             r += hdt * rd
             _, _, _, qw, qx, qy, qz = qp[:7]
-            rot = quat_to_rot(qw, qx, qy, qz)
+            rot = r00, r01, r02, r10, r11, r12, r20, r21, r22 = quat_to_rot(qw, qx, qy, qz)
+            an, ae, ad = qv[0] - wn, qv[1] - we, qv[2] - wd
+            air = (r00 * an + r10 * ae + r20 * ad, r01 * an + r11 * ae + r21 * ad,
+                   r02 * an + r12 * ae + r22 * ad)       # air-relative velocity, FRD
             for fn in pre:                               # state-only parts first (joints)
-                fn(k, qp, qv, qa, p, q, r, rot)
-            fx, fy, fz, tx, ty, tz = w0(k, qp, qv, qa, p, q, r, rot)
+                fn(k, qp, qv, qa, p, q, r, rot, air)
+            fx, fy, fz, tx, ty, tz = w0(k, qp, qv, qa, p, q, r, rot, air)
             for fn in wrest:
-                a, b, c, e, f, g = fn(k, qp, qv, qa, p, q, r, rot)
+                a, b, c, e, f, g = fn(k, qp, qv, qa, p, q, r, rot, air)
                 fx += a
                 fy += b
                 fz += c
                 tx += e
                 ty += f
                 tz += g
-            r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
             qfrc[:6] = (r00 * fx + r01 * fy + r02 * fz, r10 * fx + r11 * fy + r12 * fz,
                         r20 * fx + r21 * fy + r22 * fz, tx, ty, tz)
             step(m, d)

@@ -14,8 +14,9 @@ Our extra keys (ArduPilot ignores unknown ones):
     frame_count        echo of the frame this answers (lets the autopilot refuse stale replies)
     battery            {voltage, current}  (ArduPilot key)
     rpm                [rad/s per rotor]
-    servos             [rad] measured tilt-servo angles, alpha_1..alpha_n then beta_1..beta_n,
-                       unwrapped (tilt-module airframes only; sitl/tilt_modules.py)
+    servos             [rad] measured servo angles of every hinge axis, in ascending output
+                       channel (sitl.components.servo_axes; BioTetra: alpha_1..4 then
+                       beta_1..4), unwrapped; airframes with hinges only
     sensors            {imu: {gyro, accel}, baro: {pressure_pa, temperature_c, alt_m},
                         mag: [gauss x3], gps: {...}}; baro/mag/gps only when a new sample exists
     wind               [NED m/s at the vehicle], on_ground (bool)
@@ -27,8 +28,8 @@ physics clock advances only when a new frame is stepped, never on a timeout.
 
 Motor channels: throttle u = (pwm - 1000)/1000 in [0, 1] commands the rotor speed u * max_speed
 (a speed-controlled ESC; u = 0 stops the motor). `rpm` carries rotor speeds in rad/s.
-Tilt-servo channels: pwm = 1500 + (500/pi) * angle, angle wrapped to [-pi, pi]
-(sitl.tilt_modules.angle_to_pwm).
+Servo channels: pwm = center_us + us_per_rad * angle, angle wrapped to [-pi, pi], per hinge
+axis (`pwm:` in the YAML, sitl.components.PwmMap; default 1500 + (500/pi) angle).
 """
 from __future__ import annotations
 

@@ -9,11 +9,12 @@ One class per airframe component kind (sitl/components), registered with `@physi
     reset()                              back to rest
     place(data, given)                   Simulator.set_state: take the keywords it owns
     begin_frame(frame)                   once per frame: commands from the PWM (FrameInput)
-    substep(k, qp, qv, qa, p, q, r, rot) -> (fx, fy, fz, tx, ty, tz), or None when the
+    substep(k, qp, qv, qa, p, q, r, rot, air) -> (fx, fy, fz, tx, ty, tz), or None when the
                                          class sets has_wrench = False (state only, e.g. joints)
                                          once per substep: its wrench on the body (FRD, at the
                                          CoM), given qpos/qvel/qacc as lists, the body rates at
-                                         mid-substep and R (FRD -> NED, 9 floats row major)
+                                         mid-substep, R (FRD -> NED, 9 floats row major) and the
+                                         air-relative velocity in body axes (u, v, w) = R^T (v - wind)
     measured(qp) -> dict                 its JSON state keys ("rpm", "servos", ...)
     power_w() -> float                   electrical load for the battery model
 """
@@ -71,7 +72,7 @@ class PhysicsComponent:
     def begin_frame(self, frame: FrameInput) -> None:
         pass
 
-    def substep(self, k, qp, qv, qa, p, q, r, rot):
+    def substep(self, k, qp, qv, qa, p, q, r, rot, air):
         return None
 
     def measured(self, qp: list) -> dict:

@@ -1,6 +1,7 @@
 """The body (sitl/components/body.py) in the physics: landing-gear contact spheres and
 quadratic drag F_frd = -c .* v_air |v_air| at the CoM (seed 002: F0(va) = -c0 va|va|,
-simbridge.aero.drag.body_drag, inlined in the substep), v_air = v - wind (NED, into FRD)."""
+simbridge.aero.drag.body_drag, inlined), v_air = the air-relative body velocity (FRD) the step
+loop hands every component."""
 from __future__ import annotations
 
 from simbridge.components.base import MjcfPart, PhysicsComponent, physics
@@ -29,17 +30,8 @@ class BodyPhysics(PhysicsComponent):
 
     def __init__(self, af, model, data, timestep_s: float, parts: dict):
         self.c = af.body.drag_coeff_n_s2_m2
-        self.wind = (0.0, 0.0, 0.0)
 
-    def begin_frame(self, frame) -> None:
-        self.wind = frame.wind_ned
-
-    def substep(self, k, qp, qv, qa, p, q, r, rot):
-        wn, we, wd = self.wind
+    def substep(self, k, qp, qv, qa, p, q, r, rot, air):
+        u, v, w = air
         cx, cy, cz = self.c
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
-        an, ae, ad = qv[0] - wn, qv[1] - we, qv[2] - wd
-        u = r00 * an + r10 * ae + r20 * ad          # air-relative velocity, FRD
-        v = r01 * an + r11 * ae + r21 * ad
-        w = r02 * an + r12 * ae + r22 * ad
         return (-cx * u * abs(u), -cy * v * abs(v), -cz * w * abs(w), 0.0, 0.0, 0.0)  # body_drag

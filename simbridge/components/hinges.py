@@ -207,7 +207,7 @@ class HingePhysics(PhysicsComponent):
         self.mid, self.end = list(ang), list(ang)      # joints' entries: set every substep
 
     # -- once per substep ------------------------------------------------------------------
-    def substep(self, k, qp, qv, qa, p, q, r, rot):
+    def substep(self, k, qp, qv, qa, p, q, r, rot, air):
         """Servo controls; mid-substep and end angles of the joints."""
         hdt = self.hdt
         dt = 2.0 * hdt

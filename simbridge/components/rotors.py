@@ -157,7 +157,8 @@ class RotorPhysics(PhysicsComponent):
         self.groups = [(idx, [i + 1 for i in idx], RotorSet([af.rotors[i] for i in idx]),
                         _Mounted(af, idx, hp) if mounted else None)
                        for (mounted, _), idx in groups.items()]
-        self._single_fixed = len(self.groups) == 1 and self.groups[0][3] is None
+        self._one_group = len(self.groups) == 1
+        self._single_fixed = self._one_group and self.groups[0][3] is None
         self._plans: list = []
         self._plan0: list = []
         self.hdt = 0.5 * timestep_s
@@ -189,7 +190,7 @@ class RotorPhysics(PhysicsComponent):
                                                        frame.n, frame.dt)
             for _, inst, rs, mt in self.groups]
 
-    def substep(self, k, qp, qv, qa, p, q, r, rot):
+    def substep(self, k, qp, qv, qa, p, q, r, rot, air):
         if self._single_fixed:
             fx, fy, fz, tx, ty, tz, hx, hy, hz = self._plan0[k]
             return (fx, fy, fz, tx - (q * hz - r * hy), ty - (r * hx - p * hz),
@@ -209,6 +210,8 @@ class RotorPhysics(PhysicsComponent):
                 tz - (p * hy - q * hx) - ez)
 
     def speeds(self) -> list[float]:
+        if self._one_group:
+            return list(self.groups[0][2].speed)
         out = [0.0] * self.n
         for idx, _, rs, _ in self.groups:
             for i, w in zip(idx, rs.speed):
@@ -219,6 +222,8 @@ class RotorPhysics(PhysicsComponent):
         return {"rpm": self.speeds()}
 
     def power_w(self) -> float:
+        if self._one_group:
+            return self.groups[0][2].shaft_power_w()
         p = 0.0
         for g in self.groups:
             p += g[2].shaft_power_w()

@@ -209,3 +209,27 @@ def test_no_airframe_kind_branches_in_simbridge_and_the_loader():
             for f in files for i, line in enumerate(f.read_text().splitlines(), 1)
             if any(b in line for b in OLD_BRANCHES)]
     assert hits == []
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_motor_fault_stops_that_rotor_on_every_airframe(name):
+    """`motor.off=K` (docs/faults.md): rotor K (1-based, YAML order) spins down with its motor
+    lag whatever its PWM; the others keep their speed."""
+    af = load_airframe(name)
+    w2, q, _ = hover_solution(af)
+    w = np.sqrt(w2)
+    pwm = [0.0] * 16
+    for r, x in zip(af.rotors, w):
+        pwm[r.channel] = 1000.0 + 1000.0 * x / r.model.max_speed_rad_s
+    for s, a in zip(af.servos, q):
+        pwm[s.axis.channel] = s.axis.pwm.angle_to_pwm(a)
+    k = af.n_rotors                                  # the last one (the tri's tail rotor)
+    sim = Simulator(af)
+    sim.set_state(pos_ned=[0, 0, -100.0], rotor_speeds=list(w),
+                  servo_angles=list(q) if af.servos else None)
+    sim.faults.apply({"motor": {"instance": k, "mode": "off"}}, 0.0)
+    for _ in range(125):
+        s = sim.step_frame(pwm, 250)
+    tau = af.rotors[k - 1].model.motor_time_constant_s
+    assert s["rpm"][k - 1] == pytest.approx(w[k - 1] * math.exp(-0.5 / tau), rel=1e-6)
+    assert s["rpm"][:k - 1] == pytest.approx(list(w[:k - 1]), rel=1e-9)
