@@ -6,7 +6,8 @@ order Fz, tau_x, tau_y, tau_z, Fx, Fy (a flat multirotor: Fz and the torques; th
 all six). Per frame:
 
   1. v = B_H^+ w over the controlled axes and the healthy rotors H (failed rotors' columns
-     removed; pseudo-inverses cached per failure set). Unsaturated, B v = w exactly.
+     removed; pseudo-inverses cached per failure set). Unsaturated, B v = w exactly. Outside
+     the fixed-rotor case every virtual input is a force (fixed rotors: b W^2).
   2. Desaturation.
      - Fixed rotors only (box limits on W^2), axes (Fz, tau): ArduCopter's priorities -- roll/
        pitch scaled only if their spread alone exceeds the W^2 range, then yaw scaled to what
@@ -129,6 +130,12 @@ class EffectivenessAllocator:
         p = self._pinv_cache.get(failed)
         if p is None:
             a = self.B[list(self.axes), :].copy()
+            if not self.box:
+                # fixed rotors' inputs in newtons (b W^2), as the hinged ones, so that the
+                # min-norm solution weighs all thrusts alike
+                for i, (s0, n0) in enumerate(self._segments):
+                    if n0 == 1:
+                        a[:, s0] /= self.k1[i]
             for i in failed:
                 s, n = self._segments[i]
                 a[:, s:s + n] = 0.0
@@ -323,7 +330,7 @@ class EffectivenessAllocator:
         v = u.tolist()
         for i, (s, n) in enumerate(self._segments):
             if n == 1:
-                if v[s] > self.w2_hi_i[i]:
+                if v[s] > self.f_max_i[i]:
                     return False
             elif n == 3:
                 if math.sqrt(v[s] * v[s] + v[s + 1] * v[s + 1] + v[s + 2] * v[s + 2]) \
@@ -391,7 +398,8 @@ class EffectivenessAllocator:
         for i, (s, n) in enumerate(self._segments):
             h = self.hinged[i]
             if h is None:
-                v = 0.0 if i in failed else min(self.w2_hi_i[i], max(self.w2_lo_i[i], ul[s]))
+                v = 0.0 if i in failed else min(self.w2_hi_i[i],
+                                                max(self.w2_lo_i[i], ul[s] / self.k1[i]))
                 f_out[i] = self.k1[i] * v
                 w_cmd[i] = self.w_arm_i[i] if i in failed else math.sqrt(v)
                 continue

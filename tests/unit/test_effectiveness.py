@@ -244,3 +244,26 @@ def test_loop_does_not_probe_stages():
     assert not re.findall(r"\b(hasattr|getattr)\(", src)
     body = src[src.index("    def step(self"):src.index("    def _record(")]
     assert len([ln for ln in body.splitlines() if ln.strip()]) <= 14
+
+
+def _airframe_names():
+    from sitl.paths import AIRFRAMES_DIR
+    return sorted(p.stem for p in Path(AIRFRAMES_DIR).glob("*.yaml"))
+
+
+@pytest.mark.parametrize("name", [
+    pytest.param(n, marks=pytest.mark.xfail(
+        strict=True, reason="the OS4 law oscillates on the tricopter (the tail rotor's "
+        "gyroscopic coupling: with J_r = 0 it hovers within 4 cm); control work left"))
+    if n == "tri" else n for n in _airframe_names()])
+def test_every_airframe_takes_off_and_holds_position(name):
+    """The contract of the pipeline on every airframe file: GUIDED take-off to 2 m, then a 5 s
+    hover within 5 cm of the target, truth estimator, one process."""
+    L = OfflineLoop(load_airframe(name), params={"AHRS_EKF_TYPE": 10})
+    L.run_for(0.5)
+    L.guided_takeoff(2.0, 6.0)
+    c = L.commander
+    target = (c.home_ned[0], c.home_ned[1], c.home_ned[2] - 2.0)
+    err = []
+    L.run_for(5.0, lambda f, _: err.append(math.dist(f.pos_ned_m, target)))
+    assert max(err) < 0.05
