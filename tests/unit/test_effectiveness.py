@@ -253,8 +253,9 @@ def _airframe_names():
 
 @pytest.mark.parametrize("name", [
     pytest.param(n, marks=pytest.mark.xfail(
-        strict=True, reason="the OS4 law oscillates on the tricopter (the tail rotor's "
-        "gyroscopic coupling: with J_r = 0 it hovers within 4 cm); control work left"))
+        strict=True, reason="the OS4 law oscillates on the tricopter: its rotor momenta do "
+        "not cancel (OS4 eq. 12 J_r terms; with one front rotor's J_r = 0, so that they do, it "
+        "hovers); a feed-forward of omega x h did not cure it; control work left"))
     if n == "tri" else n for n in _airframe_names()])
 def test_every_airframe_takes_off_and_holds_position(name):
     """The contract of the pipeline on every airframe file: GUIDED take-off to 2 m, then a 5 s
