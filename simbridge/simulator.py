@@ -73,6 +73,7 @@ class Simulator:
         wrenches = [c.substep for c in self._comps if c.has_substep and c.has_wrench]
         self._w0, self._wrest = (wrenches[0], wrenches[1:]) if wrenches else (_no_wrench, [])
         self._frame = FrameInput()
+        self._drag = tuple(sum(c.drag_coeff_n_s2_m2()[i] for c in self._comps) for i in range(3))
         self.normals = NormalStream(seed)
         n = self.normals
         self.wind = Wind(wind or WindConfig(), n)
@@ -165,29 +166,35 @@ class Simulator:
         hdt = 0.5 * ss.dt
         step = mujoco.mj_step
         pre, w0, wrest = self._pre, self._w0, self._wrest
+        cx, cy, cz = self._drag
         for k in range(ss.n):
             qp, qv, qa = qpos.tolist(), qvel.tolist(), qacc.tolist()
-            _, _, _, p, q, r = qv[:6]
-            _, _, _, pd, qd, rd = qa[:6]
-            p += hdt * pd                                # omega at mid-substep (gyro terms)
-            q += hdt * qd
-            r += hdt * rd
-            _, _, _, qw, qx, qy, qz = qp[:7]
-            rot = r00, r01, r02, r10, r11, r12, r20, r21, r22 = quat_to_rot(qw, qx, qy, qz)
+            p = qv[3] + hdt * qa[3]                      # omega at mid-substep (gyro terms)
+            q = qv[4] + hdt * qa[4]
+            r = qv[5] + hdt * qa[5]
+            rot = quat_to_rot(qp[3], qp[4], qp[5], qp[6])
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
             an, ae, ad = qv[0] - wn, qv[1] - we, qv[2] - wd
-            air = (r00 * an + r10 * ae + r20 * ad, r01 * an + r11 * ae + r21 * ad,
-                   r02 * an + r12 * ae + r22 * ad)       # air-relative velocity, FRD
-            for fn in pre:                               # state-only parts first (joints)
-                fn(k, qp, qv, qa, p, q, r, rot, air)
+            u = r00 * an + r10 * ae + r20 * ad           # air-relative velocity, FRD
+            v = r01 * an + r11 * ae + r21 * ad
+            w = r02 * an + r12 * ae + r22 * ad
+            air = (u, v, w)
+            if pre:                                      # state-only parts first (joints)
+                for fn in pre:
+                    fn(k, qp, qv, qa, p, q, r, rot, air)
             fx, fy, fz, tx, ty, tz = w0(k, qp, qv, qa, p, q, r, rot, air)
-            for fn in wrest:
-                a, b, c, e, f, g = fn(k, qp, qv, qa, p, q, r, rot, air)
-                fx += a
-                fy += b
-                fz += c
-                tx += e
-                ty += f
-                tz += g
+            if wrest:
+                for fn in wrest:
+                    a, b, c, e, f, g = fn(k, qp, qv, qa, p, q, r, rot, air)
+                    fx += a
+                    fy += b
+                    fz += c
+                    tx += e
+                    ty += f
+                    tz += g
+            fx -= cx * u * abs(u)                        # quadratic drag (aero.drag.body_drag)
+            fy -= cy * v * abs(v)
+            fz -= cz * w * abs(w)
             qfrc[:6] = (r00 * fx + r01 * fy + r02 * fz, r10 * fx + r11 * fy + r12 * fz,
                         r20 * fx + r21 * fy + r22 * fz, tx, ty, tz)
             step(m, d)

@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from sitl.jsonlink import pwm_to_throttle
+from sitl.jsonlink import PWM_MAX_US, PWM_MIN_US
+
+PWM_SPAN_US = PWM_MAX_US - PWM_MIN_US
 
 
 def esc_speed_command(throttle: float, min_speed: float, max_speed: float) -> float:
@@ -75,8 +77,10 @@ class RotorSet:
         """W_cmd per rotor from the PWM of its channel (missing channel = 0 us = stopped); a
         rotor whose 1-based airframe instance (`instances[k]`) is in `off` gets 0 (ESC cut)."""
         npwm, lo, hi = len(pwm_us), self.min_speed, self.max_speed
-        w = [esc_speed_command(pwm_to_throttle(pwm_us[c]), lo, hi) if c < npwm else 0.0
-             for c in self.channels]
+        w = []
+        for c in self.channels:      # esc_speed_command(pwm_to_throttle(pwm)), inlined
+            u = min(1.0, max(0.0, (pwm_us[c] - PWM_MIN_US) / PWM_SPAN_US)) if c < npwm else 0.0
+            w.append(0.0 if u <= 0.0 else min(hi, max(lo, u * hi)))
         if off:
             inst = instances or range(1, self.n + 1)
             w = [0.0 if k in off else x for k, x in zip(inst, w)]
@@ -103,8 +107,7 @@ class RotorSet:
         """
         coef, e_n = self._coefficients(n, dt)
         w0, wc = self.speed, w_cmd
-        s = np.array([[x * x for x in w0], [x * y for x, y in zip(w0, wc)], [y * y for y in wc],
-                      [x - y for x, y in zip(w0, wc)], w0, wc])      # (6, m)
+        s = np.array([(x * x, x * y, y * y, x - y, x, y) for x, y in zip(w0, wc)]).T   # (6, m)
         self.speed = [y + (x - y) * e_n for x, y in zip(w0, wc)]
         return ((coef[:, :, None] * s).reshape(n, -1) @ self._basis).tolist()
 

@@ -15,6 +15,8 @@ One class per airframe component kind (sitl/components), registered with `@physi
                                          CoM), given qpos/qvel/qacc as lists, the body rates at
                                          mid-substep, R (FRD -> NED, 9 floats row major) and the
                                          air-relative velocity in body axes (u, v, w) = R^T (v - wind)
+    drag_coeff_n_s2_m2() -> (cx, cy, cz) quadratic body-axis drag at the CoM, F = -c v|v| with
+                                         the air-relative body velocity; the loop applies the sum
     measured(qp) -> dict                 its JSON state keys ("rpm", "servos", ...)
     power_w() -> float                   electrical load for the battery model
 """
@@ -74,6 +76,9 @@ class PhysicsComponent:
 
     def substep(self, k, qp, qv, qa, p, q, r, rot, air):
         return None
+
+    def drag_coeff_n_s2_m2(self) -> tuple[float, float, float]:
+        return (0.0, 0.0, 0.0)
 
     def measured(self, qp: list) -> dict:
         return {}

@@ -1,7 +1,8 @@
 """The body (sitl/components/body.py) in the physics: landing-gear contact spheres and
 quadratic drag F_frd = -c .* v_air |v_air| at the CoM (seed 002: F0(va) = -c0 va|va|,
-simbridge.aero.drag.body_drag, inlined), v_air = the air-relative body velocity (FRD) the step
-loop hands every component."""
+simbridge.aero.drag.body_drag), v_air = the air-relative body velocity (FRD): the component
+gives its coefficients (`drag_coeff_n_s2_m2`), the step loop applies the summed quadratic drag
+of all components inline (it runs every substep)."""
 from __future__ import annotations
 
 from simbridge.components.base import MjcfPart, PhysicsComponent, physics
@@ -17,6 +18,7 @@ def _f(v) -> str:
 
 @physics("body")
 class BodyPhysics(PhysicsComponent):
+    has_substep = False             # its drag is a quadratic-drag term the step loop applies
     @staticmethod
     def mjcf(af, timestep_s: float) -> MjcfPart:
         part = MjcfPart()
@@ -31,7 +33,5 @@ class BodyPhysics(PhysicsComponent):
     def __init__(self, af, model, data, timestep_s: float, parts: dict):
         self.c = af.body.drag_coeff_n_s2_m2
 
-    def substep(self, k, qp, qv, qa, p, q, r, rot, air):
-        u, v, w = air
-        cx, cy, cz = self.c
-        return (-cx * u * abs(u), -cy * v * abs(v), -cz * w * abs(w), 0.0, 0.0, 0.0)  # body_drag
+    def drag_coeff_n_s2_m2(self) -> tuple[float, float, float]:
+        return self.c

@@ -55,6 +55,8 @@ class _Mounted:
             jo = hinges_phys.index[(hid[r.mount], 0)]
             ji = hinges_phys.index[(hid[r.mount], 1)] if h.dof == 2 else -1
             v = base.T @ np.asarray(r.axis_frd, float)
+            if abs(v[0]) < 1e-12 and abs(v[1]) < 1e-12 and v[2] > 0.0:
+                v = np.array([0.0, 0.0, 1.0])       # the rotor on the hinge frame's z axis
             self.rows.append((jo, ji, float(v[0]), float(v[1]), float(v[2])))
             p = np.asarray(r.position_frd_m, float)
             px = np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
@@ -63,6 +65,9 @@ class _Mounted:
             blk[6:9, 3 * (m + c):3 * (m + c) + 3] = base
             blk[9:12, 3 * (2 * m + c):3 * (2 * m + c) + 3] = base
         self._blk = blk
+        # every rotor along its hinge frame's z (the usual design): g = (ca sb, sa, ca cb)
+        self.canonical = all((x, y, z) == (0.0, 0.0, 1.0) for _, _, x, y, z in self.rows)
+        self._canon_rows = [(jo, ji) for jo, ji, _, _, _ in self.rows]
         self._vec = np.zeros(9 * m)
         self._out = np.zeros(12)
         self.href = None
@@ -100,7 +105,28 @@ class _Mounted:
         inv_dt = 0.5 / hdt
         u, h, e, hend = [], [], [], []
         j = 0
-        for c, (jo, ji, vx, vy, vz) in enumerate(self.rows):
+        if self.canonical:
+            for c, (jo, ji) in enumerate(self._canon_rows):
+                b = mid[jo]
+                a = mid[ji] if ji >= 0 else 0.0
+                ca = cos(a)
+                w = wm[c]
+                k = k1 * w * w
+                u += (k * ca * sin(b), k * sin(a), k * ca * cos(b))
+                b = end[jo]
+                a = end[ji] if ji >= 0 else 0.0
+                ca = cos(a)
+                k = sjr[c] * (w + hdt * wd[c])
+                ex, ey, ez = k * ca * sin(b), k * sin(a), k * ca * cos(b)
+                rx, ry, rz = href[j], href[j + 1], href[j + 2]
+                hend += (ex, ey, ez)
+                h += (0.5 * (ex + rx), 0.5 * (ey + ry), 0.5 * (ez + rz))
+                e += ((ex - rx) * inv_dt, (ey - ry) * inv_dt, (ez - rz) * inv_dt)
+                j += 3
+            rows = ()
+        else:
+            rows = self.rows
+        for c, (jo, ji, vx, vy, vz) in enumerate(rows):
             # live axis in the hinge frame, g = R_Y(b) R_X(-a) v: at mid-substep (thrust) ...
             b = mid[jo]
             if ji >= 0:
@@ -159,6 +185,8 @@ class RotorPhysics(PhysicsComponent):
                        for (mounted, _), idx in groups.items()]
         self._one_group = len(self.groups) == 1
         self._single_fixed = self._one_group and self.groups[0][3] is None
+        self._single_mounted = self._one_group and not self._single_fixed
+        self._mt0 = self.groups[0][3]
         self._plans: list = []
         self._plan0: list = []
         self.hdt = 0.5 * timestep_s
@@ -181,9 +209,10 @@ class RotorPhysics(PhysicsComponent):
     def begin_frame(self, frame) -> None:
         off = frame.motor_off
         self.hdt = 0.5 * frame.dt
-        if self._single_fixed:
-            _, inst, rs, _ = self.groups[0]
-            self._plan0 = rs.plan(rs.commands(frame.pwm_us, off, inst), frame.n, frame.dt)
+        if self._one_group:
+            _, inst, rs, mt = self.groups[0]
+            self._plan0 = (rs.plan if mt is None else rs.speed_plan)(
+                rs.commands(frame.pwm_us, off, inst), frame.n, frame.dt)
             return
         self._plans = [
             (rs.plan if mt is None else rs.speed_plan)(rs.commands(frame.pwm_us, off, inst),
@@ -195,6 +224,11 @@ class RotorPhysics(PhysicsComponent):
             fx, fy, fz, tx, ty, tz, hx, hy, hz = self._plan0[k]
             return (fx, fy, fz, tx - (q * hz - r * hy), ty - (r * hx - p * hz),
                     tz - (p * hy - q * hx))
+        if self._single_mounted:
+            wm, wd = self._plan0[k]
+            fx, fy, fz, tx, ty, tz, hx, hy, hz, ex, ey, ez = self._mt0.substep(self.hdt, wm, wd)
+            return (fx, fy, fz, tx - (q * hz - r * hy) - ex, ty - (r * hx - p * hz) - ey,
+                    tz - (p * hy - q * hx) - ez)
         fx = fy = fz = tx = ty = tz = hx = hy = hz = ex = ey = ez = 0.0
         for (_, _, _, mt), plan in zip(self.groups, self._plans):
             if mt is None:
