@@ -26,15 +26,15 @@ from autopilot.commander.modes.base import Mode
 from autopilot.commander.modes.context import ModeContext
 from autopilot.commander.prearm import prearm_failures
 from autopilot.commander.vehicles import mode_table_for
-from autopilot.control.attitude_math import wrap_pi
 from autopilot.types import (Estimate, GpsSample, LandedState, SensorFrame, Setpoint,
                              SetpointKind, Vec3)
 from autopilot.vehicle_api import (CommandResult, MavResult, SensorHealth, VehicleCapabilities,
                                    VehicleStatus)
 from sitl.airframe import Airframe
 from sitl.geo import GeoOrigin, geodetic_to_ned, ned_to_geodetic
+from sitl.geometry import G, wrap_pi
+from sitl.geometry import finite as _finite
 
-G = 9.80665
 MAV_STATE_BOOT, MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL = 1, 3, 4, 5
 STICK_TIMEOUT_WALL_S = 1.0
 
@@ -62,9 +62,6 @@ def _sensor_health(fence_on: bool, breached: bool, have_frame: bool, have_baro: 
         healthy.add("PREARM_CHECK")
     return SensorHealth(frozenset(present), frozenset(present), frozenset(healthy))
 
-
-def _finite(*v) -> bool:
-    return all(isinstance(x, (int, float)) and math.isfinite(x) for x in v)
 
 
 class Commander:

@@ -18,17 +18,14 @@ import math
 from dataclasses import dataclass, replace
 
 from autopilot.commander.modes.context import ModeContext
-from autopilot.control.attitude_math import euler_to_quat, quat_to_euler
-from autopilot.estimation.quat import quat_from_axis_angle, quat_mul
 from autopilot.types import Quat, Setpoint, SetpointKind, Vec3
 from autopilot.vehicle_api import CommandResult, MavResult
+from sitl.geometry import euler_to_quat, quat_from_axis_angle, quat_mul, quat_to_euler
+from sitl.geometry import finite as _finite
 
 ATT_SLEW_RAD_S = math.radians(60.0)     # roll/pitch reference rate towards a new attitude
 MAX_BODY_RATE_RAD_S = 30.0              # body-rate feed-forward accepted from a stream
 
-
-def _finite(*v) -> bool:
-    return all(isinstance(x, (int, float)) and math.isfinite(x) for x in v)
 
 
 def unit_quat(q) -> Quat | None:

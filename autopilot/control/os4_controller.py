@@ -12,10 +12,9 @@ from dataclasses import dataclass
 from autopilot.control.os4_attitude import Os4AttitudeGains, os4_attitude_torque
 from autopilot.control.position import (PositionGains, PositionState, body_drag_ned,
                                         commanded_accel, thrust_vector)
-from autopilot.control.attitude_math import euler_to_quat
 from autopilot.types import NO_ALLOCATION_STATUS, AllocatorStatus, Estimate, Setpoint, SetpointKind, Wrench
 from sitl.airframe import Airframe
-from sitl.geometry import G
+from sitl.geometry import G, euler_to_quat
 
 
 @dataclass(frozen=True, slots=True)

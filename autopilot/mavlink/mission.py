@@ -33,6 +33,7 @@ from autopilot.mission.items import (FRAME_GLOBAL, POSITION_FRAMES, SUPPORTED_FR
                                      MissionItem, MissionType)
 from autopilot.mission.store import MAX_ITEMS, MissionStore
 from autopilot.vehicle_api import CommandResult, MavResult
+from sitl.geometry import finite as _finite
 
 ITEM_TIMEOUT_S = 0.25          # wall clock; re-request an item not received within this
 MAX_RETRIES = 5                # re-requests of one item before the upload is given up
@@ -151,9 +152,6 @@ def _u(v, hi: int) -> int:
         return 0
     return 0 if v < 0 else hi if v > hi else v
 
-
-def _finite(v) -> bool:
-    return isinstance(v, (int, float)) and math.isfinite(v)
 
 
 # -- validation / conversion -------------------------------------------------------------------

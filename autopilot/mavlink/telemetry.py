@@ -15,12 +15,12 @@ from typing import TYPE_CHECKING
 
 from autopilot.commander.mode_table import ModeTable
 from autopilot.commander.vehicles import mode_table_for
-from autopilot.control.attitude_math import quat_to_euler
 from autopilot.mavlink import standard_modes
 
 from autopilot.mavlink.dialect import mavlink as M
 from autopilot.types import SetpointKind
 from sitl.geo import ned_to_geodetic
+from sitl.geometry import quat_to_euler
 
 if TYPE_CHECKING:
     from autopilot.mavlink.mission import MissionService

@@ -10,8 +10,8 @@ from autopilot.commander.modes.base import Mode
 from autopilot.commander.modes.context import ACCEL_LEAD_S
 from autopilot.commander.modes.land import land_setpoint
 from autopilot.commander.modes.rtl import rtl_setpoint, rtl_start
-from autopilot.control.attitude_math import wrap_pi
 from autopilot.types import Setpoint, SetpointKind
+from sitl.geometry import wrap_pi
 
 
 class Auto(Mode):

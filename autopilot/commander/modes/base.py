@@ -7,8 +7,8 @@ number, a name and the properties the commander checks to each class.
 from __future__ import annotations
 
 from autopilot.commander.modes.context import ModeContext
-from autopilot.control.attitude_math import wrap_pi
 from autopilot.types import Setpoint
+from sitl.geometry import wrap_pi
 
 
 class Mode:

@@ -14,9 +14,9 @@ from autopilot.commander.config import ModeConfig
 from autopilot.commander.land_detector import LandDetector
 from autopilot.commander.mission_exec import MissionRunner
 from autopilot.commander.trajectory import ShaperLimits, TargetShaper
-from autopilot.control.attitude_math import quat_to_euler
 from autopilot.types import Estimate, Vec3
 from autopilot.vehicle_api import VehicleCapabilities
+from sitl.geometry import quat_to_euler
 
 ACCEL_LEAD_S = 0.15           # jerk lead on the acceleration feed-forward (attitude loop lag)
 

@@ -18,13 +18,11 @@ import math
 
 from autopilot.commander.modes.base import Mode
 from autopilot.commander.modes.context import ACCEL_LEAD_S, ModeContext, PvaTarget
-from autopilot.control.attitude_math import quat_to_euler, wrap_pi
 from autopilot.types import Setpoint, SetpointKind, Vec3
 from autopilot.vehicle_api import CommandResult, MavResult
+from sitl.geometry import quat_to_euler, wrap_pi
+from sitl.geometry import finite as _finite
 
-
-def _finite(*v) -> bool:
-    return all(isinstance(x, (int, float)) and math.isfinite(x) for x in v)
 
 
 def hold_setpoint(ctx: ModeContext, dt: float) -> Setpoint:
