@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 
 import mujoco
+import numpy as np
 
 from sitl.airframe import Airframe
 from sitl.geo import DEFAULT_HOME, GeoOrigin
@@ -33,10 +34,6 @@ from simbridge.sensors.mag import Mag
 from simbridge.sensors.noise import NormalStream
 
 SETTLE_S = 1.0   # reset() lets the vehicle settle on its gear, then restarts the clock at 0
-
-
-def _no_wrench(*_):
-    return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -70,8 +67,9 @@ class Simulator:
         self._begin = [c.begin_frame for c in self._comps
                        if type(c).begin_frame is not base.begin_frame]
         self._pre = [c.substep for c in self._comps if c.has_substep and not c.has_wrench]
-        wrenches = [c.substep for c in self._comps if c.has_substep and c.has_wrench]
-        self._w0, self._wrest = (wrenches[0], wrenches[1:]) if wrenches else (_no_wrench, [])
+        self._subs = [c.substep for c in self._comps if c.has_substep and c.has_wrench]
+        self._planners = [c.frame_plan for c in self._comps if c.has_plan]
+        self._zero_rows: dict[int, list] = {}
         self._frame = FrameInput()
         self._drag = tuple(sum(c.drag_coeff_n_s2_m2()[i] for c in self._comps) for i in range(3))
         self.normals = NormalStream(seed)
@@ -163,11 +161,13 @@ class Simulator:
         fr.qpos = qpos.tolist()
         for begin in self._begin:
             begin(fr)
+        rows = self._rows(ss.n)
         hdt = 0.5 * ss.dt
         step = mujoco.mj_step
-        pre, w0, wrest = self._pre, self._w0, self._wrest
+        pre, subs = self._pre, self._subs
         cx, cy, cz = self._drag
         for k in range(ss.n):
+            fx, fy, fz, tx, ty, tz, hx, hy, hz = rows[k]    # planned: F, T, carried momentum H
             qp, qv, qa = qpos.tolist(), qvel.tolist(), qacc.tolist()
             p = qv[3] + hdt * qa[3]                      # omega at mid-substep (gyro terms)
             q = qv[4] + hdt * qa[4]
@@ -179,12 +179,14 @@ class Simulator:
             v = r01 * an + r11 * ae + r21 * ad
             w = r02 * an + r12 * ae + r22 * ad
             air = (u, v, w)
+            tx -= q * hz - r * hy                        # gyroscopic -omega x H (OS4 eq. 5)
+            ty -= r * hx - p * hz
+            tz -= p * hy - q * hx
             if pre:                                      # state-only parts first (joints)
                 for fn in pre:
                     fn(k, qp, qv, qa, p, q, r, rot, air)
-            fx, fy, fz, tx, ty, tz = w0(k, qp, qv, qa, p, q, r, rot, air)
-            if wrest:
-                for fn in wrest:
+            if subs:                                     # state-dependent wrenches
+                for fn in subs:
                     a, b, c, e, f, g = fn(k, qp, qv, qa, p, q, r, rot, air)
                     fx += a
                     fy += b
@@ -199,6 +201,19 @@ class Simulator:
                         r20 * fx + r21 * fy + r22 * fz, tx, ty, tz)
             step(m, d)
         return self._state(ss.frame_dt)
+
+    def _rows(self, n: int) -> list:
+        """This frame's planned rows [F, T, H] per substep, summed over the planning components
+        (zeros when none plans)."""
+        plans = [p for p in (fp() for fp in self._planners) if p is not None]
+        if len(plans) == 1:
+            return plans[0]
+        if plans:
+            return np.sum(plans, axis=0).tolist()
+        z = self._zero_rows.get(n)
+        if z is None:
+            z = self._zero_rows[n] = [(0.0,) * 9] * n
+        return z
 
     def _state(self, frame_dt: float) -> dict:
         d = self.data

@@ -9,6 +9,10 @@ One class per airframe component kind (sitl/components), registered with `@physi
     reset()                              back to rest
     place(data, given)                   Simulator.set_state: take the keywords it owns
     begin_frame(frame)                   once per frame: commands from the PWM (FrameInput)
+    frame_plan() -> rows | None          after begin_frame: the state-independent part of its
+                                         wrench for each substep of this frame, rows of
+                                         [F(3), T(3), H(3)] (FRD; H = angular momentum it carries,
+                                         the loop applies -omega x H), e.g. fixed rotors
     substep(k, qp, qv, qa, p, q, r, rot, air) -> (fx, fy, fz, tx, ty, tz), or None when the
                                          class sets has_wrench = False (state only, e.g. joints)
                                          once per substep: its wrench on the body (FRD, at the
@@ -55,6 +59,7 @@ class FrameInput:
 class PhysicsComponent:
     kind: ClassVar[str] = ""
     has_substep: bool = True         # substep is called at all
+    has_plan: bool = False           # frame_plan returns rows
     has_wrench: bool = True          # substep returns a wrench (False: it returns None)
 
     @staticmethod
@@ -73,6 +78,9 @@ class PhysicsComponent:
 
     def begin_frame(self, frame: FrameInput) -> None:
         pass
+
+    def frame_plan(self):
+        return None
 
     def substep(self, k, qp, qv, qa, p, q, r, rot, air):
         return None

@@ -6,7 +6,8 @@ Per rotor i with unit axis a_i, position r_i, spin s_i, speed W_i (OS4 seed 003 
 Motors: simbridge.actuators.RotorSet (exact first-order lag over the frame).
 
 Fixed rotors (no `mount`): all state-independent terms of a frame come out of one matrix
-product (`RotorSet.plan`); only -omega x H is left to the substep. Rotors on a hinge (BioTetra,
+product (`RotorSet.plan`), handed to the step loop as the frame plan; the loop applies
+-omega x H. Rotors on a hinge (BioTetra,
 seed 000; the tricopter's tail): the axis a(q) = H R_Y(q_outer) R_X(-q_inner) H^T a(0) is
 re-evaluated every substep from the hinge's angles (simbridge.components.hinges: mid-substep
 for the thrust, end of substep for the momentum), written g = H^T a in the hinge frame so that
@@ -184,11 +185,12 @@ class RotorPhysics(PhysicsComponent):
                         _Mounted(af, idx, hp) if mounted else None)
                        for (mounted, _), idx in groups.items()]
         self._one_group = len(self.groups) == 1
-        self._single_fixed = self._one_group and self.groups[0][3] is None
-        self._single_mounted = self._one_group and not self._single_fixed
-        self._mt0 = self.groups[0][3]
+        self._fixed = [g for g, grp in enumerate(self.groups) if grp[3] is None]
+        self._mounted = [g for g, grp in enumerate(self.groups) if grp[3] is not None]
+        self._one_mounted = len(self._mounted) == 1
+        self.has_plan = bool(self._fixed)
+        self.has_substep = bool(self._mounted)
         self._plans: list = []
-        self._plan0: list = []
         self.hdt = 0.5 * timestep_s
 
     def reset(self) -> None:
@@ -209,37 +211,34 @@ class RotorPhysics(PhysicsComponent):
     def begin_frame(self, frame) -> None:
         off = frame.motor_off
         self.hdt = 0.5 * frame.dt
-        if self._one_group:
-            _, inst, rs, mt = self.groups[0]
-            self._plan0 = (rs.plan if mt is None else rs.speed_plan)(
-                rs.commands(frame.pwm_us, off, inst), frame.n, frame.dt)
-            return
-        self._plans = [
-            (rs.plan if mt is None else rs.speed_plan)(rs.commands(frame.pwm_us, off, inst),
-                                                       frame.n, frame.dt)
-            for _, inst, rs, mt in self.groups]
+        pwm, n, dt = frame.pwm_us, frame.n, frame.dt
+        self._plans = [(rs.plan if mt is None else rs.speed_plan)(rs.commands(pwm, off, inst), n, dt)
+                       for _, inst, rs, mt in self.groups]
+
+    def frame_plan(self):
+        """This frame's fixed-rotor rows [F, T, H] per substep (`RotorSet.plan`), summed over
+        the fixed groups; None if every rotor is on a hinge."""
+        if not self._fixed:
+            return None
+        if len(self._fixed) == 1:
+            return self._plans[self._fixed[0]]
+        return np.sum([self._plans[g] for g in self._fixed], axis=0).tolist()
 
     def substep(self, k, qp, qv, qa, p, q, r, rot, air):
-        if self._single_fixed:
-            fx, fy, fz, tx, ty, tz, hx, hy, hz = self._plan0[k]
-            return (fx, fy, fz, tx - (q * hz - r * hy), ty - (r * hx - p * hz),
-                    tz - (p * hy - q * hx))
-        if self._single_mounted:
-            wm, wd = self._plan0[k]
-            fx, fy, fz, tx, ty, tz, hx, hy, hz, ex, ey, ez = self._mt0.substep(self.hdt, wm, wd)
+        """The rotors on hinges: thrust, torques and -omega x H - dH/dt on the live axes."""
+        if self._one_mounted:
+            g = self._mounted[0]
+            wm, wd = self._plans[g][k]
+            fx, fy, fz, tx, ty, tz, hx, hy, hz, ex, ey, ez = self.groups[g][3].substep(
+                self.hdt, wm, wd)
             return (fx, fy, fz, tx - (q * hz - r * hy) - ex, ty - (r * hx - p * hz) - ey,
                     tz - (p * hy - q * hx) - ez)
         fx = fy = fz = tx = ty = tz = hx = hy = hz = ex = ey = ez = 0.0
-        for (_, _, _, mt), plan in zip(self.groups, self._plans):
-            if mt is None:
-                a = plan[k]
-                fx += a[0]; fy += a[1]; fz += a[2]; tx += a[3]; ty += a[4]; tz += a[5]  # noqa: E702
-                hx += a[6]; hy += a[7]; hz += a[8]                                       # noqa: E702
-            else:
-                wm, wd = plan[k]
-                a = mt.substep(self.hdt, wm, wd)
-                fx += a[0]; fy += a[1]; fz += a[2]; tx += a[3]; ty += a[4]; tz += a[5]  # noqa: E702
-                hx += a[6]; hy += a[7]; hz += a[8]; ex += a[9]; ey += a[10]; ez += a[11]  # noqa: E702
+        for g in self._mounted:
+            wm, wd = self._plans[g][k]
+            a = self.groups[g][3].substep(self.hdt, wm, wd)
+            fx += a[0]; fy += a[1]; fz += a[2]; tx += a[3]; ty += a[4]; tz += a[5]  # noqa: E702
+            hx += a[6]; hy += a[7]; hz += a[8]; ex += a[9]; ey += a[10]; ez += a[11]  # noqa: E702
         return (fx, fy, fz, tx - (q * hz - r * hy) - ex, ty - (r * hx - p * hz) - ey,
                 tz - (p * hy - q * hx) - ez)
 
