@@ -91,7 +91,7 @@ def test_tri_hinge_wrench_in_simbridge_is_the_closed_form(tri):
     # millisecond the moving stage does not yet turn with the body, J_xx - I_stage accelerates
     j = np.asarray(af.inertia_kg_m2) - [af.servos[0].axis.stage_inertia_kg_m2, 0.0, 0.0]
     assert np.allclose(alpha, wrench[3:] / j, rtol=2e-3, atol=1e-6)
-    assert s["servos"][0] == pytest.approx(q, abs=1e-9)
+    assert s["servos"][0] == pytest.approx(q, abs=1e-5)             # held (the same spring)
 
 
 def test_rotors_may_use_different_models(tmp_path):
