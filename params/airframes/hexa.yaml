@@ -90,4 +90,12 @@ sensors:
   gps_noise_v_m: 0.5
   gps_vel_noise_m_s: 0.05
 
-parameters: {}
+# Attitude damping for this vehicle's inertia and lever (params/schema/os4_control.yaml): the
+# OS4 law's damping terms are l k1 rate (roll/pitch) and k3 rate (yaw) while the stiffness is
+# I kp; the schema defaults give os4 a damping ratio of ~0.96 (roll/pitch) and ~1 (yaw), so
+# k1 = 0.96 * 2 sqrt(OS4_ATT_KP_RP) Ixx / l and k3 = 2 sqrt(OS4_ATT_KP_Y) Izz keep those ratios
+# here (with the defaults' k1 the damping ratio would be 0.54).
+parameters:
+  OS4_ATT_K1: 0.698
+  OS4_ATT_K2: 0.698
+  OS4_ATT_K3: 0.081
