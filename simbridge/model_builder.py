@@ -25,8 +25,7 @@ import numpy as np
 from sitl.airframe import Airframe
 from simbridge.components import PHYSICS, MjcfPart
 from simbridge.components.body import CONTACT_SOLIMP, CONTACT_SOLREF, GEAR_FRICTION
-
-G = 9.80665                      # standard gravity [m/s^2], the same value the IMU model uses
+from sitl.geometry import G
 
 
 def _f(v) -> str:

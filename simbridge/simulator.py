@@ -20,12 +20,12 @@ import numpy as np
 
 from sitl.airframe import Airframe
 from sitl.geo import DEFAULT_HOME, GeoOrigin
+from sitl.geometry import G, quat_to_rot
 from simbridge.components import PHYSICS, FrameInput, PhysicsComponent
 from simbridge.environment.magfield import CANBERRA_NED_GAUSS
 from simbridge.environment.wind import Wind, WindConfig
 from simbridge.faults import FaultState
-from simbridge.frames import quat_to_rot
-from simbridge.model_builder import G, build_mjcf
+from simbridge.model_builder import build_mjcf
 from simbridge.sensors.baro import Baro
 from simbridge.sensors.battery import Battery
 from simbridge.sensors.gps import Gps

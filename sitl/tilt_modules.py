@@ -2,7 +2,7 @@
 an airframe's hinges used by the autopilot's tilt allocator.
 
 The airframe YAML describes each module as one 2-DOF hinge carrying one rotor
-(sitl/components/hinges.py, params/airframes/biotetra.yaml); `tilt_modules_of(af)` presents
+(sitl/components/hinges.py, sitl/params/airframes/biotetra.yaml); `tilt_modules_of(af)` presents
 those hinges as the module set of eq. 16-24 (base rotations B_i = the hinge frames, positions
 p_i = the pivots). The seed's own formulas stay here, for the tests that check the YAML's
 numbers against them.
@@ -41,9 +41,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
 import numpy as np
 
 from sitl.components import ServoSpec
+from sitl.geometry import rot_y, rot_z, wrap_pi
 
 COS_GAMMA = math.sqrt(6.0) / 3.0
 SIN_GAMMA = math.sqrt(3.0) / 3.0
@@ -52,20 +54,6 @@ C_FLU_TO_FRD = np.diag([1.0, -1.0, -1.0])
 PWM_CENTER_US = 1500.0
 PWM_PER_RAD = 500.0 / math.pi
 
-
-def rot_x(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def rot_y(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def rot_z(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def seed_positions_zup(l: float) -> np.ndarray:
@@ -97,7 +85,6 @@ def recover_tilt(u: np.ndarray, eps: float = 1e-12) -> tuple[float, float, float
     return f, math.asin(max(-1.0, min(1.0, pb / f))), math.atan2(pa, pc)
 
 
-from sitl.components import wrap_pi  # noqa: E402  (re-exported)
 
 
 def angle_to_pwm(angle_rad: float) -> float:

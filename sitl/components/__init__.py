@@ -4,7 +4,7 @@ simbridge builds its physics from them, the autopilot its allocation.
 
 Registration order is parse order (a kind may read the kinds before it):
 hinges, rotor_models, rotors, body, battery, sensors. A new kind is one new module imported
-here (docs/simbridge.md, params/airframes/README.md).
+here (docs/simbridge.md, sitl/params/airframes/README.md).
 """
 from sitl.components.source import AirframeError, Section, YMap, deep_merge, load_yaml
 from sitl.components.registry import KINDS, ComponentKind, component

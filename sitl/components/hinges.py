@@ -45,19 +45,15 @@ import numpy as np
 
 from sitl.components.registry import MAX_CHANNEL, component
 from sitl.components.source import Section
+from sitl.geometry import skew, wrap_pi
 
 PWM_MIN_US, PWM_MAX_US = 1000.0, 2000.0
 
 
-def wrap_pi(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def rot_about(axis: Sequence[float], angle: float) -> np.ndarray:
     """Rotation matrix of a right-handed turn by `angle` about the unit `axis` (Rodrigues)."""
-    x, y, z = (float(v) for v in axis)
     c, s = math.cos(angle), math.sin(angle)
-    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    k = skew(axis)
     return np.eye(3) + s * k + (1.0 - c) * (k @ k)
 
 

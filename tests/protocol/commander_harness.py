@@ -25,6 +25,7 @@ from sitl.airframe import load_airframe  # noqa: E402
 from sitl.geo import DEFAULT_HOME  # noqa: E402
 
 from gcs_harness import SYSID  # noqa: E402
+from sitl.geometry import G
 
 DT = 1.0 / 250.0
 TAU_S = 0.2                 # kinematic vehicle: position lag behind the setpoint
@@ -69,7 +70,7 @@ class CommanderHarness:
                         self.q, (0.0, 0.0, 0.0), (0.0, 0.0, -9.8), battery_voltage_v=16.4)
         est = Estimate(self.t, self.pos, self.vel, self.q, (0.0, 0.0, 0.0))
         sp = self.commander.update(f, est, {"attitude": True, "position": True, "gps": True},
-                                   self.af.mass_kg * 9.80665, DT)
+                                   self.af.mass_kg * G, DT)
         self.setpoints.append(sp)
         if sp.kind == SetpointKind.POSITION:
             k = DT / TAU_S

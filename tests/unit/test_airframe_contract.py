@@ -16,7 +16,7 @@ import pytest
 from scipy.optimize import least_squares
 
 from sitl.airframe import AirframeError, available_airframes, load_airframe
-from simbridge.model_builder import G
+from sitl.geometry import G
 from simbridge.simulator import Simulator
 
 NAMES = available_airframes()

@@ -21,6 +21,7 @@ from autopilot.types import Estimate, SensorFrame, SetpointKind
 from autopilot.vehicle_api import CopterMode, MavResult
 from sitl.airframe import load_airframe
 from sitl.geo import DEFAULT_HOME, ned_to_geodetic
+from sitl.geometry import G
 
 DT = 1.0 / 250.0
 NAN = math.nan
@@ -68,7 +69,7 @@ class Kinematic:
                             battery_voltage_v=16.4)
             est = Estimate(self.t, self.pos, self.vel, self.q, (0.0, 0.0, 0.0))
             self.sp = self.c.update(f, est, {"attitude": True, "position": True, "gps": True},
-                                    self.af.mass_kg * 9.80665, DT)
+                                    self.af.mass_kg * G, DT)
             if self.sp.kind == SetpointKind.POSITION and not self.c.landed:
                 self.pos, self.vel = self.sp.pos_ned_m, self.sp.vel_ned_m_s
             if self.sp.q_ned_frd is not None:

@@ -11,7 +11,7 @@ import pytest
 
 from sitl.airframe import AirframeError, load_airframe
 from sitl.components import hinge_angles, rot_about
-from simbridge.model_builder import G
+from sitl.geometry import G
 from simbridge.simulator import Simulator
 
 

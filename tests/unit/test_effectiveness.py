@@ -23,7 +23,7 @@ from sitl.airframe import load_airframe
 from sitl.components import ServoSpec
 from sitl.jsonlink import throttle_to_pwm
 
-G = 9.80665
+from sitl.geometry import G  # noqa: E402
 HOVER, RUN, FB = FlightPhase.HOVER, MotorState.RUN, ActuatorFeedback(0.0)
 
 
@@ -247,16 +247,11 @@ def test_loop_does_not_probe_stages():
 
 
 def _airframe_names():
-    from sitl.paths import AIRFRAMES_DIR
-    return sorted(p.stem for p in Path(AIRFRAMES_DIR).glob("*.yaml"))
+    from sitl.airframe import available_airframes
+    return available_airframes()
 
 
-@pytest.mark.parametrize("name", [
-    pytest.param(n, marks=pytest.mark.xfail(
-        strict=True, reason="the OS4 law oscillates on the tricopter: its rotor momenta do "
-        "not cancel (OS4 eq. 12 J_r terms; with one front rotor's J_r = 0, so that they do, it "
-        "hovers); a feed-forward of omega x h did not cure it; control work left"))
-    if n == "tri" else n for n in _airframe_names()])
+@pytest.mark.parametrize("name", _airframe_names())
 def test_every_airframe_takes_off_and_holds_position(name):
     """The contract of the pipeline on every airframe file: GUIDED take-off to 2 m, then a 5 s
     hover within 5 cm of the target, truth estimator, one process."""

@@ -14,7 +14,7 @@ from sitl.geo import GeoOrigin, ned_to_geodetic
 from sitl.geometry import (euler_to_quat, quat_angle_between, quat_conj, quat_mul, quat_normalize,
                            quat_to_euler, rotate_frd_to_ned, rotate_ned_to_frd)
 
-G = 9.80665
+from sitl.geometry import G  # noqa: E402
 ORIGIN = GeoOrigin(-35.363261, 149.165230, 584.0)
 DEG = math.pi / 180.0
 

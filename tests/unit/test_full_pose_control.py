@@ -11,7 +11,7 @@ from autopilot.params.store import ParamStore, load_schema
 from autopilot.types import Estimate, Setpoint, SetpointKind
 from sitl.airframe import load_airframe
 
-G = 9.80665
+from sitl.geometry import G  # noqa: E402
 
 
 @pytest.fixture()

@@ -7,6 +7,7 @@ import pytest
 from autopilot.allocation.fixed_rotor_mixer import FixedRotorMixer
 from autopilot.types import ActuatorFeedback, FlightPhase, MotorState, Wrench
 from sitl.airframe import load_airframe
+from sitl.geometry import G
 
 HOVER, FB = FlightPhase.HOVER, ActuatorFeedback(0.0)
 
@@ -43,7 +44,7 @@ def test_feasible_wrench_is_reproduced(name):
 def test_hover_thrust_equals_weight_at_expected_rotor_speed():
     af = load_airframe("os4")
     m = FixedRotorMixer(af)
-    weight = af.mass_kg * 9.80665
+    weight = af.mass_kg * G
     out, st = m.allocate(Wrench(0.0, (0, 0, -weight), (0, 0, 0)), HOVER, FB, MotorState.RUN)
     w_hover = math.sqrt(weight / (4 * af.rotor.thrust_coeff_b))
     assert all(w == pytest.approx(w_hover, rel=1e-9) for w in out.rotor_speed_rad_s)
@@ -54,7 +55,7 @@ def test_hover_thrust_equals_weight_at_expected_rotor_speed():
 def test_saturation_keeps_roll_pitch_and_gives_up_yaw_first():
     af = load_airframe("os4")
     m = FixedRotorMixer(af)
-    weight = af.mass_kg * 9.80665
+    weight = af.mass_kg * G
     # big yaw demand on top of a moderate roll demand: roll must be met, yaw cut
     w2, (kt, krp, ky) = m.mix(weight, 0.10, 0.0, 0.20)
     got = m.forward(w2)

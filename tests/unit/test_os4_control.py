@@ -15,6 +15,7 @@ from autopilot.app.sensor_frame import parse_state
 from autopilot.vehicle_api import CopterMode
 from sitl.airframe import load_airframe
 from simbridge.simulator import Simulator
+from sitl.geometry import G
 
 RATE = 250
 HOVER, RUN, FB = FlightPhase.HOVER, MotorState.RUN, ActuatorFeedback(0.0)
@@ -94,10 +95,10 @@ def test_hover_thrust_and_rotor_speed_in_closed_loop():
     c.arm()
     c.takeoff(3.0)
     f = L.run_for(15.0)
-    w_h = math.sqrt(af.mass_kg * 9.80665 / (4 * af.rotor.thrust_coeff_b))
+    w_h = math.sqrt(af.mass_kg * G / (4 * af.rotor.thrust_coeff_b))
     for w in f.rotor_speed_rad_s:
         assert w == pytest.approx(w_h, rel=0.02)
-    assert L.ap.controller.last_thrust_n == pytest.approx(af.mass_kg * 9.80665, rel=0.02)
+    assert L.ap.controller.last_thrust_n == pytest.approx(af.mass_kg * G, rel=0.02)
 
 
 def test_seed_mode_30hz_with_delays_still_hovers():

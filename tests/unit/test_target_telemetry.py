@@ -10,6 +10,7 @@ from autopilot.mavlink.telemetry import BUILDERS, Identity
 from autopilot.vehicle_api import MavResult
 from sitl.airframe import load_airframe
 from sitl.geometry import euler_to_quat, quat_angle_between
+from sitl.geometry import G
 
 ATT, POS = M.MAVLINK_MSG_ID_ATTITUDE_TARGET, M.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED
 ORIGIN = M.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN
@@ -48,7 +49,7 @@ def test_hover_targets(hover):
     assert math.hypot(p.vx, p.vy) < 0.05 and abs(p.vz) < 0.05       # arrived: nothing ahead
     a = _build(L, ATT)
     af = L.ap.af
-    hover_frac = af.mass_kg * 9.80665 / af.max_thrust_n()
+    hover_frac = af.mass_kg * G / af.max_thrust_n()
     assert a.thrust == pytest.approx(hover_frac, rel=0.05)          # weight, over max thrust
     assert quat_angle_between(a.q, euler_to_quat(0.0, 0.0, c._yaw())) < math.radians(2.0)
 

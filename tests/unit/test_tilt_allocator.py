@@ -10,7 +10,7 @@ from autopilot.allocation.tilt_allocator import TiltAllocator
 from autopilot.types import ActuatorFeedback, FlightPhase, MotorState, SensorFrame, Wrench
 from sitl.airframe import load_airframe
 
-G = 9.80665
+from sitl.geometry import G  # noqa: E402
 
 
 @pytest.fixture()

@@ -19,9 +19,9 @@ import pytest
 from sitl.airframe import load_airframe
 from sitl.jsonlink import decode_state, pack_servo
 from sitl.tilt_modules import GAMMA_RAD, angle_to_pwm, recover_tilt, tilt_direction, tilt_modules_of
-from simbridge.frames import quat_to_rot
+from sitl.geometry import G, quat_to_rot
 from simbridge.components.hinges import SERVO_VELOCITY_LOOP_S
-from simbridge.model_builder import G, hub_inertial, mjcf_parts
+from simbridge.model_builder import hub_inertial, mjcf_parts
 from simbridge.simulator import Simulator
 from tests.unit.simbridge_link_fixtures import client, exchange  # noqa: F401
 
