@@ -17,10 +17,10 @@ the truth estimator that is the true position). Exits 0 when the maximum is with
 """
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 
+from gcs_scripts import script_parser
 from gcs_scripts import omni_link as omni
 from gcs_scripts.omni_link import Fail, add_common_args, connect, plt_or_none, save_figure
 
@@ -35,7 +35,7 @@ def eight(t: float):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = script_parser(__doc__.split("\n")[0])
     add_common_args(ap)
     ap.add_argument("--periods", type=float, default=1.0)
     ap.add_argument("--skip", type=float, default=10.0, help="initial transient excluded, s")

@@ -13,10 +13,10 @@ ground), then MISSION_CURRENT / MISSION_ITEM_REACHED are printed until the missi
 """
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 
+from gcs_scripts import script_parser
 from gcs_scripts.client import M, ClientError, CommandError, NoHeartbeat, Vehicle
 from gcs_scripts.plan_files import PlanFileError, read_any
 
@@ -25,7 +25,7 @@ Fail = ClientError
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = script_parser(__doc__.split("\n")[0])
     ap.add_argument("plan", help=".plan (QGroundControl) or QGC WPL 110 file")
     ap.add_argument("--connect", default="udpin:127.0.0.1:14550")
     ap.add_argument("--no-fly", action="store_true", help="upload and verify only")

@@ -13,16 +13,16 @@ exits 0 when the deviation stayed within --max-error and the vehicle landed and 
 """
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 
+from gcs_scripts import script_parser
 from gcs_scripts import omni_link as omni
 from gcs_scripts.omni_link import MAV, Fail, add_common_args, connect, plt_or_none, save_figure
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = script_parser(__doc__.split("\n")[0])
     add_common_args(ap)
     ap.add_argument("--module", type=int, default=1, choices=(1, 2, 3, 4))
     ap.add_argument("--alt", type=float, default=2.0)

@@ -13,10 +13,10 @@ error (max, RMS) against the target; exits 0 when the position stayed within --m
 """
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 
+from gcs_scripts import script_parser
 from gcs_scripts import omni_link as omni
 from gcs_scripts.omni_link import (Fail, add_common_args, connect, plt_or_none, quat_angle,
                                    quat_mul, save_figure)
@@ -29,7 +29,7 @@ def profile(s: float, duration: float) -> tuple[float, float]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = script_parser(__doc__.split("\n")[0])
     add_common_args(ap)
     ap.add_argument("--alt", type=float, default=1.5)
     ap.add_argument("--duration", type=float, default=20.0, help="time for the full turn, s")

@@ -15,11 +15,11 @@ Exit status: 0 success, 1 something rejected or missing, 2 no vehicle / bad argu
 """
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 
 from autopilot.params import files
+from gcs_scripts import script_parser
 from gcs_scripts.client import NoHeartbeat, Vehicle, param_name
 
 
@@ -79,7 +79,7 @@ def cmd_import(pc: Vehicle, a) -> int:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = script_parser(__doc__.split("\n\n")[0])
     ap.add_argument("--connect", default="udpin:127.0.0.1:14550", help="pymavlink URL")
     ap.add_argument("--timeout", type=float, default=10.0, help="wall-clock timeout, s")
     sub = ap.add_subparsers(dest="cmd", required=True)

@@ -9,7 +9,6 @@ Needs numpy and matplotlib only (the format is documented in docs/logs.md).
 """
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from pathlib import Path
@@ -17,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from autopilot.logs.flight_log import export_csv, read_flight_log
+from gcs_scripts import script_parser
 from sitl.geometry import quat_to_euler_array as quat_to_euler
 from sitl.geometry import wrap_pi as wrap
 
@@ -35,7 +35,7 @@ def shade(ax, t, mask, color, label=None):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = script_parser(__doc__.split("\n")[0])
     ap.add_argument("log", type=Path)
     ap.add_argument("--out", type=Path, default=None, help="output directory")
     ap.add_argument("--csv", action="store_true", help="also export the records as CSV")

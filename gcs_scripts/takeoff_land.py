@@ -14,10 +14,10 @@ Times are simulated time (from the vehicle's time_boot_ms), so it behaves the sa
 """
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 
+from gcs_scripts import script_parser
 from gcs_scripts.client import M, ClientError, NoHeartbeat, Vehicle
 
 ESTIMATORS = {"truth": 10, "ekf": 3, "complementary": 0}
@@ -52,7 +52,7 @@ def save_plot(path, track, target) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = script_parser(__doc__.split("\n")[0])
     ap.add_argument("--connect", default="udpin:127.0.0.1:14550", help="pymavlink URL")
     ap.add_argument("--alt", type=float, default=10.0, help="take-off altitude above home, m")
     ap.add_argument("--hold", type=float, default=10.0, help="hover time, simulated s")

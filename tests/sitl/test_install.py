@@ -21,7 +21,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.sitl.conftest import REPO, Gcs, free_udp_port, next_instance
+from tests.sitl.conftest import REPO, free_udp_port, next_instance
 
 _NOT_SHIPPED = shutil.ignore_patterns(".git", "tests", "sitl-state", "build", "*.egg-info",
                                       "__pycache__", ".venv*", ".pytest_cache", "bench-out")
@@ -95,21 +95,20 @@ def test_installed_package_loads_airframes_and_schema_from_anywhere(venv, tmp_pa
 
 def test_installed_console_scripts_have_version(venv, tmp_path):
     ver = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["version"]
-    for prog in ("sitl", "autopilot", "simbridge"):
+    for prog in ("sitl", "autopilot", "simbridge", "sitl-takeoff-land", "sitl-mission"):
         r = _run(venv, tmp_path, prog, "--version")
         assert r.returncode == 0 and r.stdout.strip() == f"{prog} (pysitl) {ver}", r.stdout + r.stderr
 
 
-def fly_guided_takeoff(gcs_port: int, alt_m: float = 3.0) -> None:
-    """The flying step over MAVLink: heartbeat, GUIDED, arm, NAV_TAKEOFF to alt_m."""
-    g = Gcs(gcs_port)
-    try:
-        hb = g.connect(timeout=60)
-        assert hb.autopilot == 3                                 # MAV_AUTOPILOT_ARDUPILOTMEGA
-        g.set_rate(32, 20)                                       # LOCAL_POSITION_NED
-        g.takeoff(alt_m)
-    finally:
-        g.close()
+def fly_takeoff_land(venv: Path, cwd: Path, gcs_port: int) -> None:
+    """The flying step over MAVLink: the installed gcs_scripts.takeoff_land (GUIDED, arm, take
+    off, hover, fly, land, auto-disarm), run from outside the checkout."""
+    r = subprocess.run([str(venv / "bin" / "python"), "-m", "gcs_scripts.takeoff_land",
+                        "--connect", f"udpin:127.0.0.1:{gcs_port}", "--alt", "5", "--hold", "3",
+                        "--distance", "5"], capture_output=True, text=True, cwd=cwd,
+                       env=_clean_env(), timeout=240)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "PASS: hover error" in r.stdout and "landed and disarmed" in r.stdout, r.stdout
 
 
 @pytest.mark.sitl
@@ -124,7 +123,7 @@ def test_installed_sitl_boots_and_flies_from_outside_the_checkout(venv, tmp_path
                                 stdout=out, stderr=subprocess.STDOUT, cwd=run_dir,
                                 env=_clean_env())
         try:
-            fly_guided_takeoff(port)
+            fly_takeoff_land(venv, run_dir, port)
             children = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True,
                                       text=True).stdout.split()
             exes = {Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")[0].decode()

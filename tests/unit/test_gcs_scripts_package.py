@@ -53,6 +53,18 @@ def test_entry_point_help(script, tmp_path):
         _help([str(exe if exe.exists() else shutil.which(script)), "--help"], tmp_path)
 
 
+@pytest.mark.parametrize("script", sorted(ENTRY_POINTS))
+def test_entry_point_version(script, tmp_path):
+    """Every console script answers --version with the distribution's version."""
+    ver = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["version"]
+    mod, fn = ENTRY_POINTS[script].split(":")
+    r = subprocess.run([sys.executable, "-c",
+                        f"import sys; from {mod} import {fn}; sys.exit({fn}(['--version']))"],
+                       capture_output=True, text=True, cwd=tmp_path, timeout=60)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert r.stdout.strip().endswith(f"(pysitl) {ver}"), r.stdout
+
+
 def test_no_sys_path_edits_in_scripts_or_tests():
     edit = re.compile(r"sys\.path\s*(\.\s*(insert|append|extend)\s*\(|\[[^\]]*\]\s*=|\+=|=)")
     me = Path(__file__).resolve()
