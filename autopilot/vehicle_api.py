@@ -37,15 +37,16 @@ def __getattr__(name: str):
 
 @dataclass(frozen=True, slots=True)
 class VehicleCapabilities:
-    """What the vehicle can be asked for, as a typed value built once (from the airframe today,
-    from the chosen controller as well later) and given to the commander and the MAVLink layer,
-    instead of probing the airframe."""
+    """What the vehicle can be asked for, as a typed value built once (the loop builds it from
+    the chosen controller: `Controller.accepts_full_attitude`) and given to the commander and the
+    MAVLink layer, instead of probing the airframe."""
     full_attitude: bool = False     # attitude independent of force (omnidirectional): full-pose
     #                                 SET_ATTITUDE_TARGET and mission attitudes (DO_MOUNT_CONTROL)
     n_motors: int = 0               # motors MAV_CMD_INJECT_FAILURE may name (0: none known)
 
     @staticmethod
     def from_airframe(airframe) -> "VehicleCapabilities":
+        """The default for a Commander or GcsService built without a controller (tests)."""
         return VehicleCapabilities(full_attitude=bool(airframe.omnidirectional),
                                    n_motors=int(airframe.n_rotors))
 

@@ -39,6 +39,7 @@ from autopilot.estimation.truth import TruthEstimator
 from autopilot.mission.store import MissionStore
 from autopilot.params.store import ParamStore, load_schema
 from autopilot.control.phase import PHASES
+from autopilot.vehicle_api import VehicleCapabilities
 from autopilot.types import (ActuatorCommand, AllocatorStatus, MotorState, SensorFrame, Setpoint,
                              SetpointKind)
 from sitl.airframe import Airframe
@@ -118,8 +119,10 @@ class Autopilot:
         for stage in (self.allocator, self.monitor, self.phase):
             stage.configure(self.params)
         self.missions = MissionStore(opts.state_dir)
+        caps = VehicleCapabilities(full_attitude=self.controller.accepts_full_attitude,
+                                   n_motors=airframe.n_rotors)
         self.commander = Commander(airframe, self.params, origin, self.estimator.name,
-                                   missions=self.missions)
+                                   missions=self.missions, capabilities=caps)
         self.commander.estimator_report = self._estimator_report
         self.commander.attitude_target = self._attitude_target
         self._report_cache = (-1.0, None)
@@ -133,7 +136,8 @@ class Autopilot:
             from autopilot.mavlink.gcs import GcsService
             self.gcs = GcsService(list(opts.mavlink_urls), opts.sysid, airframe, self.params,
                                   self.commander, missions=self.missions,
-                                  state_dir=opts.state_dir, tlog=self.logs.tlog)
+                                  state_dir=opts.state_dir, tlog=self.logs.tlog,
+                                  capabilities=self.commander.caps, modes=self.commander.modes)
             self.commander.gcs_heartbeat_wall = self.gcs.last_gcs_heartbeat_wall
         for w in self.params.load_warnings + self.missions.load_warnings + self.logs.warnings:
             self.commander.say(4, f"Storage: {w}")

@@ -199,15 +199,24 @@ def test_bad_values_are_errors_with_lines(tmp_path):
 
 
 # -- one house: no airframe-kind branches left ------------------------------------------------
-OLD_BRANCHES = ("self.tilt", "tm is None", "tm is not None", '"tilt_modules" in raw',
-                "tilt_modules_of", ".extra")
+# (`tm is None` of the old tree tested `tm = tilt_modules_of(af)`: the call is what is searched,
+# `tm` names a time elsewhere)
+OLD_BRANCHES = ("self.tilt", '"tilt_modules" in raw', "tilt_modules_of", ".extra", "_omni", '"omnidirectional")',
+                "hasattr(self.allocator", "hasattr(self.estimator", "hasattr(self.controller")
+# the modules that own the BioTetra's 2-DOF module view (issue #9: the only code that may know it)
+KIND_OWNERS = {"sitl/tilt_modules.py", "autopilot/allocation/tilt_allocator.py"}
 
 
-def test_no_airframe_kind_branches_in_simbridge_and_the_loader():
-    files = sorted((ROOT / "simbridge").rglob("*.py")) + [ROOT / "sitl" / "airframe.py"]
+def test_no_airframe_kind_branches_outside_the_kinds_own_modules():
+    """Issue #9: the branch names of the old tree (review-2026-12 §2) come back empty everywhere
+    but in the module that owns the kind (`VehicleStatus.extra`, a MAVLink status field, is not
+    the old `Airframe.extra`)."""
+    files = [f for d in ("autopilot", "simbridge", "sitl", "gcs_scripts")
+             for f in sorted((ROOT / d).rglob("*.py"))
+             if str(f.relative_to(ROOT)) not in KIND_OWNERS]
     hits = [f"{f.relative_to(ROOT)}:{i}: {line.strip()}"
             for f in files for i, line in enumerate(f.read_text().splitlines(), 1)
-            if any(b in line for b in OLD_BRANCHES)]
+            if any(b in line.replace("status.extra", "") for b in OLD_BRANCHES)]
     assert hits == []
 
 
