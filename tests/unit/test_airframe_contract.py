@@ -137,11 +137,9 @@ def test_free_fall_with_rotors_off_is_g(name):
     assert t >= 0.0
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_hover_solution_balances_the_weight_in_simbridge(name):
-    """Rotors at the hover speeds, servos at the hover angles, at rest in the air: the body does
-    not accelerate (closed-form hover, through the PWM channels of the YAML)."""
-    af = load_airframe(name)
+def hover_pwm(af):
+    """(W^2, servo angles, rotor speeds, 16 PWM channels) of the closed-form hover, on the
+    YAML's channels."""
     w2, q, _ = hover_solution(af)
     w = np.sqrt(w2)
     pwm = [0.0] * 16
@@ -149,6 +147,15 @@ def test_hover_solution_balances_the_weight_in_simbridge(name):
         pwm[r.channel] = 1000.0 + 1000.0 * x / r.model.max_speed_rad_s
     for s, a in zip(af.servos, q):
         pwm[s.axis.channel] = s.axis.pwm.angle_to_pwm(a)
+    return w2, q, w, pwm
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_hover_solution_balances_the_weight_in_simbridge(name):
+    """Rotors at the hover speeds, servos at the hover angles, at rest in the air: the body does
+    not accelerate (closed-form hover, through the PWM channels of the YAML)."""
+    af = load_airframe(name)
+    w2, q, w, pwm = hover_pwm(af)
     sim = Simulator(af)
     sim.set_state(pos_ned=[0, 0, -100.0], vel_ned=[0, 0, 0],
                   quat=_level_quaternion(_wrench(af, w2, q)[:3]), omega_frd=[0, 0, 0],
@@ -225,13 +232,7 @@ def test_motor_fault_stops_that_rotor_on_every_airframe(name):
     """`motor.off=K` (docs/faults.md): rotor K (1-based, YAML order) spins down with its motor
     lag whatever its PWM; the others keep their speed."""
     af = load_airframe(name)
-    w2, q, _ = hover_solution(af)
-    w = np.sqrt(w2)
-    pwm = [0.0] * 16
-    for r, x in zip(af.rotors, w):
-        pwm[r.channel] = 1000.0 + 1000.0 * x / r.model.max_speed_rad_s
-    for s, a in zip(af.servos, q):
-        pwm[s.axis.channel] = s.axis.pwm.angle_to_pwm(a)
+    w2, q, w, pwm = hover_pwm(af)
     k = af.n_rotors                                  # the last one (the tri's tail rotor)
     sim = Simulator(af)
     sim.set_state(pos_ned=[0, 0, -100.0], rotor_speeds=list(w),
