@@ -5,7 +5,6 @@ import os
 import re
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -14,18 +13,9 @@ from pathlib import Path
 import pytest
 
 from autopilot.params.store import ParamStore, load_schema
-from tests.sitl.conftest import next_instance
+from sitl.testing import SitlProcess
 
-ROOT = Path(__file__).resolve().parents[2]
 MAVPROXY = shutil.which("mavproxy.py") or str(Path(sys.executable).with_name("mavproxy.py"))
-
-
-def _free_udp_port() -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
 
 
 def _stop(proc):
@@ -43,13 +33,9 @@ def _stop(proc):
 
 @pytest.mark.skipif(not Path(MAVPROXY).exists(), reason="MAVProxy not installed")
 def test_mavproxy_receives_all_parameters_by_ftp(tmp_path):
-    port = _free_udp_port()
     n = len(ParamStore(load_schema()))
-    sitl = subprocess.Popen([sys.executable, "-m", "sitl.launcher", "--speedup", "1",
-                             "--instance", str(next_instance()), "--mavlink", f"udpout:127.0.0.1:{port}",
-                             "--state-dir", str(tmp_path / "state")],
-                            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+    sitl = SitlProcess(tmp_path, speedup=1)
+    port = sitl.gcs_port
     log = tmp_path / "mavproxy.log"
     with open(log, "w") as out:
         mp = subprocess.Popen([sys.executable, MAVPROXY, "--master", f"udpin:127.0.0.1:{port}",
@@ -70,4 +56,4 @@ def test_mavproxy_receives_all_parameters_by_ftp(tmp_path):
         assert int(m.group(1)) == n and m.group(2), text[-2000:]
     finally:
         _stop(mp)
-        _stop(sitl)
+        sitl.stop()
