@@ -235,12 +235,14 @@ class EffectivenessAllocator:
         return w2, (k_t, k_rp, k_y)
 
     def _yaw_free(self, thrust_n: float, tx: float, ty: float, tz: float):
-        """Thrust, roll and pitch before yaw, within the rotor limits: the bounded least squares
-        min sum_k (c_k (B_k W^2 - d_k))^2 + eps^2 |W^2 - W_c^2|^2, lo <= W^2 <= hi over the
-        healthy rotors, with c = 1e3 on Fz, tau_x, tau_y and 1 on tau_z (rows normalised), the
-        small eps term making the solution unique and continuous in the demand (a rotor lag
-        cannot follow jumps between vertices). For airframes with more rotors than axes (a hexa
-        or octo after a rotor failure)."""
+        """Roll and pitch first, then thrust, then yaw, within the rotor limits: the bounded
+        least squares min sum_k (c_k (B_k W^2 - d_k))^2 + eps^2 |W^2 - W_c^2|^2, lo <= W^2 <= hi
+        over the healthy rotors, with c = 1e4 on tau_x, tau_y, 1e2 on Fz and 1 on tau_z (rows
+        normalised), the small eps term making the solution unique and continuous in the demand
+        (a rotor lag cannot follow jumps between vertices). Attitude before collective as in
+        ArduCopter's mixer (the collective is what gives way). The exact polish of the free
+        rotors is kept only where it meets its rows and stays within the limits. For airframes
+        with more rotors than axes (a hexa or octo after a rotor failure)."""
         from scipy.optimize import lsq_linear
         idx, lo, hi = self._idx, self.w2_lo, self.w2_hi
         b = self.B[[2, 3, 4, 5]][:, idx] * hi          # in units of W^2 / hi
@@ -249,7 +251,7 @@ class EffectivenessAllocator:
         b = b / scale[:, None]
         dem = np.array([-thrust_n, tx, ty, tz]) / scale
         m = len(idx)
-        wts = np.array([1e3, 1e3, 1e3, 1.0])
+        wts = np.array([1e2, 1e4, 1e4, 1.0])
         eps = 1e-3
         centre = min(1.0, max(lo / hi, thrust_n / (scale[0] * m)))
         a = np.vstack([b * wts[:, None], eps * np.eye(m)])
@@ -258,10 +260,17 @@ class EffectivenessAllocator:
         if not res.success:
             return None
         v = res.x
-        free = (v > lo / hi + 1e-9) & (v < 1.0 - 1e-9)    # polish Fz, tau_x, tau_y exactly on
-        if np.count_nonzero(free) >= 3:                    # the rotors not at a limit
-            b3 = b[:3][:, free]
-            v[free] += np.linalg.pinv(b3) @ (dem[:3] - b[:3] @ v)
+        free = (v > lo / hi + 1e-9) & (v < 1.0 - 1e-9)    # polish Fz, tau_x, tau_y (else
+        for rows in ((0, 1, 2), (1, 2)):                   # tau_x, tau_y) exactly on the rotors
+            if np.count_nonzero(free) < len(rows):         # not at a limit, if that fits
+                continue
+            r = list(rows)
+            vp = v.copy()
+            vp[free] += np.linalg.pinv(b[r][:, free]) @ (dem[r] - b[r] @ v)
+            if np.all(vp[free] >= lo / hi - 1e-9) and np.all(vp[free] <= 1.0 + 1e-9) \
+                    and np.allclose(b[r] @ vp, dem[r], rtol=0, atol=1e-9):
+                v = vp
+                break
         w2 = [0.0] * self.n
         for k, i in enumerate(idx):
             w2[i] = min(hi, max(lo, float(v[k]) * hi))
