@@ -117,6 +117,9 @@ def fly_failure(tmp_path, airframe: str, motor: int) -> dict:
 #     the detection, ~0.2 m on the Y6 (0.06 m on the octo): bars 0.5 m and 0.25 m.
 #   station keeping (truth, 3-D, from the failure to LAND): octo 0.5 m (the issue); the Y6 is
 #     held to the same 0.5 m.
+#   measured over every rotor (motor.off=K@40, K = 1..6 / 1..8): Y6 tilt 30.7-32.7 deg, altitude
+#     0.20-0.22 m, station 0.27-0.36 m; octo tilt 8.8-9.5 deg, altitude 0.06 m, station
+#     0.10-0.16 m; detection 0.112 s and touchdown 0.51 m/s for all.
 #   landing: LAND's final descent is 0.5 m/s; touchdown vertical speed <= 0.7 m/s, tilt on the
 #     way down <= 10 deg, disarmed within 0.5 m of the hover point.
 BARS = {"hexa": {"tilt": 45.0, "z": 0.5, "station": 0.5},
