@@ -152,6 +152,11 @@ class GcsService:
 
     # -- sending -------------------------------------------------------------------------------
     def _send_due(self, status, now: float) -> None:
+        if self._texts:          # first: the text saying why goes before the HEARTBEAT showing it
+            texts, self._texts = self._texts, []
+            for msg, link in texts:
+                for ln in ([link] if link is not None else self.links):
+                    ln.send(msg)
         hb_state = (status.armed, status.custom_mode, status.guided_active)
         if hb_state != self._hb_state:
             mode_changed = self._hb_state is not None and hb_state[1] != self._hb_state[1]
@@ -197,11 +202,6 @@ class GcsService:
         p = self.params
         if p.active_dumps or p._changed:
             p.service(now)
-        if self._texts:
-            texts, self._texts = self._texts, []
-            for msg, link in texts:
-                for ln in ([link] if link is not None else self.links):
-                    ln.send(msg)
 
     def _fail(self, exc: Exception, msg) -> None:
         self.errors += 1
