@@ -252,6 +252,7 @@ class Vehicle:
             try:
                 v = cond()
                 if v:
+                    self.pump(0.0)    # what arrived while cond ran (it may poll another link)
                     return v
             except (KeyError, AttributeError, TypeError, ValueError) as e:
                 last_exc = e
