@@ -28,7 +28,6 @@ class TiltAllocator(EffectivenessAllocator):
         super().__init__(airframe, spin_min, spin_max, spin_arm)
         self.ranges_a = tm.alpha_servo.range_rad
         self.ranges_b = tm.beta_servo.range_rad
-        self.last_f = [0.0] * self.n
 
     # views of the per-module state (tests, logs)
     @property

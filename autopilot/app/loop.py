@@ -146,7 +146,6 @@ class Autopilot:
         self.status: AllocatorStatus
         self.out, self.status = self.allocator.idle(0.0, False)
         self._last_sp: Setpoint | None = None
-        self._reported_failed: frozenset[int] = frozenset()
         self.prof = {k: 0.0 for k in STAGES}
         if opts.profile_out:
             self._wrap_for_profile()
