@@ -70,10 +70,10 @@ class Simulator:
         self._subs = [c.substep for c in self._comps if c.has_substep and c.has_wrench]
         self._planners = [c.frame_plan for c in self._comps if c.has_plan]
         self._zero_rows: dict[int, list] = {}
-        self._frame = FrameInput()
+        self._frame = FrameInput(home_alt_m=home.alt_amsl_m)
         self._drag = tuple(sum(c.drag_coeff_n_s2_m2()[i] for c in self._comps) for i in range(3))
         self.normals = NormalStream(seed)
-        n = self.normals
+        n = self._frame.normals = self.normals
         self.wind = Wind(wind or WindConfig(), n)
         s = airframe.sensors
         self.imu, self.baro = Imu(s, n), Baro(s, n)
@@ -107,11 +107,12 @@ class Simulator:
         self.faults.clear()
 
     def set_state(self, pos_ned=None, vel_ned=None, quat=None, omega_frd=None,
-                  rotor_speeds=None, servo_angles=None) -> None:
+                  rotor_speeds=None, servo_angles=None, surface_angles=None) -> None:
         """Place the vehicle (tests, scenarios); unspecified parts keep their value.
         `rotor_speeds` [rad/s] in rotor order; `servo_angles` [rad] in servo order (every hinge
         axis by ascending channel, sitl.components.servo_axes; BioTetra: alpha_1..n,
-        beta_1..n) puts the joints there at rest and makes that the servo target."""
+        beta_1..n) puts the joints there at rest and makes that the servo target;
+        `surface_angles` [rad] the control surfaces (ascending channel) at rest there."""
         d = self.data
         if pos_ned is not None:
             d.qpos[0:3] = pos_ned
@@ -122,7 +123,8 @@ class Simulator:
         if omega_frd is not None:
             d.qvel[3:6] = omega_frd
         given = {k: v for k, v in (("rotor_speeds", rotor_speeds),
-                                   ("servo_angles", servo_angles)) if v is not None}
+                                   ("servo_angles", servo_angles),
+                                   ("surface_angles", surface_angles)) if v is not None}
         for c in self._comps:
             c.place(d, given)
         if given:
@@ -255,5 +257,9 @@ class Simulator:
                            "consumed_mah": bat.consumed_mah},
                "on_ground": d.ncon > 0, "wind": list(self.wind_ned), "sensors": sensors}
         for meas in self._measured:
-            out.update(meas(qp))
+            m = meas(qp)
+            extra = m.pop("sensors", None)       # a component's simulated sensor (the pitot)
+            out.update(m)
+            if extra:
+                sensors.update(extra)
         return out

@@ -2,12 +2,14 @@
 `@physics(kind)` in `PHYSICS` (simbridge/components/base.py has the interface). The model
 builder composes the MJCF from every present kind's `mjcf`; the Simulator's one step loop calls
 every kind's `begin_frame` once per frame and `substep` per physics substep and sums their
-wrenches. Order = registration order here: hinges before the rotors (and later surfaces) they
-carry, the body last. A new kind is one module imported here.
+wrenches. Order = registration order here: hinges before the rotors they carry, the surfaces
+after the rotors whose wakes blow them, the pitot, the body last. A new kind is one module imported here.
 """
 from simbridge.components.base import PHYSICS, FrameInput, MjcfPart, PhysicsComponent, physics
 from simbridge.components import hinges as _hinges     # noqa: F401  (registers "hinges")
 from simbridge.components import rotors as _rotors     # noqa: F401  (registers "rotors")
+from simbridge.components import surfaces as _surfaces  # noqa: F401  (registers "surfaces")
+from simbridge.components import airspeed as _airspeed  # noqa: F401  (registers "airspeed")
 from simbridge.components import body as _body         # noqa: F401  (registers "body")
 
 __all__ = ["PHYSICS", "FrameInput", "MjcfPart", "PhysicsComponent", "physics"]

@@ -54,6 +54,8 @@ class FrameInput:
     qpos: list = field(default_factory=list)        # at the frame start
     wind_ned: tuple = (0.0, 0.0, 0.0)
     motor_off: frozenset | None = None              # 1-based rotor instances switched off
+    home_alt_m: float = 0.0                         # altitude AMSL of NED z = 0 (air density)
+    normals: Any = None                             # the run's one seeded N(0,1) stream
 
 
 class PhysicsComponent:

@@ -2,7 +2,8 @@
 
     rotor_models:                       # one or more; rotors pick one by name
       lift: {thrust_coeff_b: .., drag_coeff_d: .., rotor_inertia_kg_m2: ..,
-             motor_time_constant_s: .., max_speed_rad_s: .., min_speed_rad_s: .., idle_speed_rad_s: ..}
+             motor_time_constant_s: .., max_speed_rad_s: .., min_speed_rad_s: .., idle_speed_rad_s: ..,
+             radius_m: ..}             # optional: the propeller radius for the slipstream
     rotors:                             # in motor-number order (ArduPilot motor i = rotors[i-1])
       - {name: m1, position_frd_m: [x, y, z], axis_frd: [0, 0, -1], spin: 1, channel: 0,
          model: lift, mount: null}
@@ -30,6 +31,7 @@ class RotorModel:
     min_speed_rad_s: float
     idle_speed_rad_s: float
     name: str = "default"
+    radius_m: float = 0.0             # propeller radius (slipstream over surfaces); 0: none
 
 
 @dataclass(frozen=True)
@@ -57,7 +59,7 @@ def parse_rotor_models(top: Section, parsed: dict) -> dict[str, RotorModel]:
             max_speed_rad_s=m.num("max_speed_rad_s", positive=True),
             min_speed_rad_s=m.num("min_speed_rad_s", 0.0, nonneg=True),
             idle_speed_rad_s=m.num("idle_speed_rad_s", 0.0, nonneg=True),
-            name=str(name))
+            name=str(name), radius_m=m.num("radius_m", 0.0, nonneg=True))
         m.done()
     if not out:
         raise sec.error(None, "at least one rotor model is needed")

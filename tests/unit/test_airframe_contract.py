@@ -123,8 +123,9 @@ def test_wrench_map_has_full_rank_on_the_controlled_axes(name):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_free_fall_with_rotors_off_is_g(name):
-    af = load_airframe(name)
-    af = dataclasses.replace(af, body=dataclasses.replace(af.body, drag_coeff_n_s2_m2=(0, 0, 0)))
+    af = load_airframe(name)      # in vacuum: no body drag, no lifting surfaces
+    af = dataclasses.replace(af, body=dataclasses.replace(af.body, drag_coeff_n_s2_m2=(0, 0, 0)),
+                             more={**af.more, "surfaces": ()})
     sim = Simulator(af)
     sim.set_state(pos_ned=[0, 0, -100.0], vel_ned=[0, 0, 0], quat=[1, 0, 0, 0],
                   omega_frd=[0, 0, 0], rotor_speeds=[0.0] * af.n_rotors)
