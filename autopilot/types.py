@@ -28,6 +28,15 @@ class GpsSample:
 
 
 @dataclass(frozen=True, slots=True)
+class AirspeedSample:
+    """One pitot reading (ArduPilot AP_Airspeed semantics: airspeed = sqrt(ARSPD_RATIO dP))."""
+    airspeed_m_s: float              # indicated (equivalent) airspeed
+    diff_pressure_pa: float | None = None
+    temperature_c: float | None = None
+    healthy: bool = True             # False below the sensor's usable airspeed (a few m/s)
+
+
+@dataclass(frozen=True, slots=True)
 class SensorFrame:
     """Everything simbridge sent for one lockstep frame (truth and simulated sensors)."""
     time_s: float
@@ -53,6 +62,9 @@ class SensorFrame:
     # tilt servos' measured angles (smart-servo feedback), JSON key "servos":
     # alpha_1..alpha_n then beta_1..beta_n [rad], continuous (not wrapped); () without tilt servos
     servo_angle_rad: tuple[float, ...] = ()
+    # new pitot sample this frame (JSON sensors.airspeed, or ArduPilot's scalar "airspeed");
+    # None in frames without one and on airframes without a pitot
+    airspeed: AirspeedSample | None = None
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,7 +1,7 @@
 """Turn one JSON state line (dict) from the physics into a typed SensorFrame."""
 from __future__ import annotations
 
-from autopilot.types import GpsSample, SensorFrame
+from autopilot.types import AirspeedSample, GpsSample, SensorFrame
 
 
 class StateLineError(ValueError):
@@ -43,6 +43,7 @@ def parse_state(d: dict, frame_count: int) -> SensorFrame:
                         satellites=int(g.get("satellites", 10)), eph_m=float(g.get("eph_m", 1.0)),
                         epv_m=float(g.get("epv_m", 1.5)))
     bat = d.get("battery") or {}
+    airspeed = _airspeed(s.get("airspeed"), d.get("airspeed"))
     return SensorFrame(
         time_s=t, frame_count=frame_count, gyro_true_frd_rad_s=gyro_t, accel_true_frd_m_s2=acc_t,
         pos_ned_m=pos, vel_ned_m_s=vel, q_ned_frd=q, gyro_frd_rad_s=gyro, accel_frd_m_s2=acc,
@@ -53,4 +54,25 @@ def parse_state(d: dict, frame_count: int) -> SensorFrame:
         battery_voltage_v=float(bat.get("voltage", 0.0)),
         battery_current_a=float(bat.get("current", 0.0)),
         rotor_speed_rad_s=tuple(d.get("rpm") or ()), on_ground=bool(d.get("on_ground", False)),
-        servo_angle_rad=tuple(float(v) for v in (d.get("servos") or ())))
+        servo_angle_rad=tuple(float(v) for v in (d.get("servos") or ())), airspeed=airspeed)
+
+
+def _airspeed(sensor, scalar) -> AirspeedSample | None:
+    """Our pitot (sensors.airspeed) or, from a third-party JSON simulator, ArduPilot's scalar
+    "airspeed" [m/s] (taken as healthy, no pressure). A malformed reading is dropped (None)."""
+    try:
+        return _airspeed_sample(sensor, scalar)
+    except (KeyError, TypeError, ValueError, AttributeError):
+        return None
+
+
+def _airspeed_sample(sensor, scalar) -> AirspeedSample | None:
+    if sensor:
+        dp, tc = sensor.get("diff_pressure_pa"), sensor.get("temperature_c")
+        return AirspeedSample(airspeed_m_s=float(sensor["airspeed_m_s"]),
+                              diff_pressure_pa=None if dp is None else float(dp),
+                              temperature_c=None if tc is None else float(tc),
+                              healthy=bool(sensor.get("healthy", True)))
+    if scalar is not None:
+        return AirspeedSample(airspeed_m_s=float(scalar))
+    return None

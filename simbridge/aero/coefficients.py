@@ -51,15 +51,22 @@ class SurfaceCoefficients:
         self.a0, self.m = model.stall_rad, model.blend_m
         self._s90 = self._s(HALF_PI)
         self._norm = 1.0 / (self._s(0.0) - self._s90)
+        self._fast = self.m * (HALF_PI + self.a0) < 700.0
 
     def _s(self, a: float) -> float:
         return _logistic(self.m * (self.a0 - a)) * _logistic(self.m * (self.a0 + a))
+
+    def _s_fast(self, a: float) -> float:
+        """_s for |a| < 90 deg: the exponents stay below M (90 deg + a0) < 700 (checked)."""
+        m, a0, exp = self.m, self.a0, math.exp
+        return 1.0 / ((1.0 + exp(m * (a - a0))) * (1.0 + exp(-m * (a + a0))))
 
     def blend(self, alpha: float) -> float:
         """Attached-flow weight w(alpha) in [0, 1]; 0 for |alpha| >= 90 deg."""
         if not -HALF_PI < alpha < HALF_PI:
             return 0.0
-        return max(0.0, (self._s(alpha) - self._s90) * self._norm)
+        s = self._s_fast(alpha) if self._fast else self._s(alpha)
+        return max(0.0, (s - self._s90) * self._norm)
 
     def __call__(self, alpha: float, delta: float = 0.0, tau: float = 0.0,
                  cm_delta: float = 0.0) -> tuple[float, float, float]:

@@ -20,6 +20,15 @@ The thrust passes through the pivot, so the loads are applied to the hub at the 
 are rigid against rotor loads, their own motion is MuJoCo's).
 
 A rotor whose 1-based instance is in the frame's `motor_off` gets speed command 0 (faults).
+
+Power (the battery's load, once per frame): sum d W^3 (drag torque x speed) for rotors without
+a `radius_m`. With a radius (disc area A), the shaft power follows momentum theory with the axial
+inflow V = max(0, (v_air + omega x p) . a) through the disc: the ideal power T (V + v_i),
+v_i = -V/2 + sqrt(V^2/4 + T/(2 rho A)), divided by the hover figure of merit the static model
+implies (d W^3 = T v_h / FM, v_h = sqrt(T/(2 rho A))), i.e. P = d W^3 (V + v_i) / v_h: d W^3 in
+hover, the useful power T V plus the induced power in cruise (a rotor pulling 0.6 N at 15 m/s
+needs ~7x its static power). Thrust b W^2 and the reaction torque keep the static model (seed 002
+eq. 3 neglects v^a on the propellers).
 """
 from __future__ import annotations
 
@@ -30,6 +39,8 @@ import numpy as np
 from simbridge.actuators.rotors import RotorSet
 from simbridge.components.base import MjcfPart, PhysicsComponent, physics
 from simbridge.components.hinges import carrier_body
+from simbridge.environment import atmosphere
+from sitl.geometry import quat_to_rot
 
 
 def _f(v) -> str:
@@ -192,6 +203,25 @@ class RotorPhysics(PhysicsComponent):
         self.has_substep = bool(self._mounted)
         self._plans: list = []
         self.hdt = 0.5 * timestep_s
+        self.af, self.data, self.hp = af, data, hp
+        # rotors with a disc: (index, b, d, disc area) for the inflow-dependent power
+        self._disc = [(i, r.model.thrust_coeff_b, r.model.drag_coeff_d,
+                       math.pi * r.model.radius_m ** 2)
+                      for i, r in enumerate(af.rotors) if r.model.radius_m > 0.0]
+        self._wind, self._home_alt = (0.0, 0.0, 0.0), 0.0
+        # per rotor (x, y, z, axis at zero angles, hinge axis or None, servo index)
+        self._geom = []
+        for r in af.rotors:
+            o, j = None, -1
+            if r.mount is not None:
+                hid = [h.name for h in af.hinges].index(r.mount)
+                h = af.hinges[hid]
+                if h.dof != 1:
+                    o = "2dof"
+                else:
+                    o, j = h.axes[0].axis_frd, hp.index[(hid, 0)]
+            self._geom.append((r.position_frd_m, r.axis_frd, o, j))
+        self._poses_generic = any(o == "2dof" for _, _, o, _ in self._geom)
 
     def reset(self) -> None:
         for _, _, rs, mt in self.groups:
@@ -209,6 +239,8 @@ class RotorPhysics(PhysicsComponent):
                 mt.href = None
 
     def begin_frame(self, frame) -> None:
+        if self._disc:
+            self._wind, self._home_alt = frame.wind_ned, frame.home_alt_m
         off = frame.motor_off
         self.hdt = 0.5 * frame.dt
         pwm, n, dt = frame.pwm_us, frame.n, frame.dt
@@ -255,9 +287,68 @@ class RotorPhysics(PhysicsComponent):
         return {"rpm": self.speeds()}
 
     def power_w(self) -> float:
+        if self._disc:
+            return self._inflow_power_w()
         if self._one_group:
             return self.groups[0][2].shaft_power_w()
         p = 0.0
         for g in self.groups:
             p += g[2].shaft_power_w()
         return p
+
+    def live_poses(self, servo_angles) -> tuple[list, list]:
+        """(positions, unit thrust axes) FRD of every rotor at `servo_angles` (servo order): the
+        airframe's rotor_poses in plain floats for 1-DOF hinges (Rodrigues), once per frame."""
+        if self._poses_generic:
+            pos, ax = self.af.rotor_poses(servo_angles)
+            return pos.tolist(), ax.tolist()
+        pos, axes = [], []
+        for p, a, o, j in self._geom:
+            pos.append(p)
+            if o is None:
+                axes.append(a)
+                continue
+            th = servo_angles[j]
+            c, sn = math.cos(th), math.sin(th)
+            k = o[0] * a[0] + o[1] * a[1] + o[2] * a[2]
+            cx = o[1] * a[2] - o[2] * a[1]
+            cy = o[2] * a[0] - o[0] * a[2]
+            cz = o[0] * a[1] - o[1] * a[0]
+            axes.append((a[0] * c + cx * sn + o[0] * k * (1.0 - c),
+                         a[1] * c + cy * sn + o[1] * k * (1.0 - c),
+                         a[2] * c + cz * sn + o[2] * k * (1.0 - c)))
+        return pos, axes
+
+    def _inflow_power_w(self) -> float:
+        """Shaft power with the axial inflow through each disc (module docstring)."""
+        d = self.data
+        qp, qv = d.qpos.tolist(), d.qvel.tolist()
+        rm = quat_to_rot(qp[3], qp[4], qp[5], qp[6])
+        wn, we, wd = self._wind
+        an, ae, ad = qv[0] - wn, qv[1] - we, qv[2] - wd
+        air = (rm[0] * an + rm[3] * ae + rm[6] * ad, rm[1] * an + rm[4] * ae + rm[7] * ad,
+               rm[2] * an + rm[5] * ae + rm[8] * ad)
+        p, q, r = qv[3:6]
+        rho = atmosphere.density(self._home_alt - qp[2])
+        pos, axes = self.live_poses(self.hp.current(qp) if self.hp is not None else ())
+        w = self.speeds()
+        disc = {i: (b, dd, area) for i, b, dd, area in self._disc}
+        total = 0.0
+        for i, wi in enumerate(w):
+            if i not in disc:
+                total += self.af.rotors[i].model.drag_coeff_d * wi * wi * wi
+                continue
+            b, dd, area = disc[i]
+            x, y, z = pos[i]
+            a = axes[i]
+            v = ((air[0] + q * z - r * y) * a[0] + (air[1] + r * x - p * z) * a[1]
+                 + (air[2] + p * y - q * x) * a[2])
+            vax = max(0.0, v)
+            t = b * wi * wi
+            static = dd * wi * wi * wi
+            if t <= 0.0:
+                continue
+            vh = math.sqrt(t / (2.0 * rho * area))
+            vi = -0.5 * vax + math.sqrt(0.25 * vax * vax + vh * vh)
+            total += static * (vax + vi) / vh
+        return total

@@ -39,6 +39,7 @@ from simbridge.components.base import PhysicsComponent, physics
 from simbridge.environment import atmosphere
 
 SQRT_HALF = math.sqrt(0.5)
+PI, HALF_PI = math.pi, 0.5 * math.pi
 
 
 def servo_position(x0: float, cmd: float, tau: float, rate: float, t: float) -> float:
@@ -100,6 +101,13 @@ class SurfacePhysics(PhysicsComponent):
                         s.area_m2, s.chord_m, s.incidence_rad, cf, cidx.get(s.name, -1))
                        for s, cf in zip(self.surfaces, self.coef)]
         self._ctl = [(s.control.tau, s.control.cm_delta_per_rad) for s in self.ctrl]
+        # flat per-panel constants for the substep: geometry, then the coefficients' constants
+        self._pk = []
+        for (r, c, n, sp, _, chord, inc, cf, ci) in self.panels:
+            if not cf._fast:
+                raise ValueError("aero model blend_m too large for the fast blend")
+            self._pk.append((*r, *c, *n, *sp, chord, inc, ci, cf.cl0, cf.cla, cf.k_ind, cf.cd0,
+                             cf.cdfp, cf.cm0, cf.cma, cf.m, cf.a0, cf._s90, cf._norm))
         self.rotors = parts.get("rotors")
         self.hinges = parts.get("hinges")
         self.blows = any(s.slipstream for s in self.surfaces) and any(
@@ -110,8 +118,8 @@ class SurfacePhysics(PhysicsComponent):
     def reset(self) -> None:
         self.delta = [0.0] * len(self.ctrl)
         self.cmd = [0.0] * len(self.ctrl)
-        self._delta_mid: list = [[0.0] * len(self.ctrl)]
-        self.segments = [[(1.0, 0.0, None)] for _ in self.surfaces]
+        self._delta_mid: list = [[0.0] * len(self.ctrl)] * 64
+        self.segments = [[(s.area_m2, *s.position_frd_m, 0.0, 0.0, 0.0)] for s in self.surfaces]
         self.hdt = 0.0005
 
     def place(self, data, given: dict) -> None:
@@ -144,7 +152,7 @@ class SurfacePhysics(PhysicsComponent):
                          for i in range(frame.n)])
             self.delta[k] = servo_position(self.delta[k], cmd, sv.time_constant_s,
                                            sv.max_rate_rad_s, frame.n * frame.dt)
-        self._delta_mid = [list(x) for x in zip(*mids)] if mids else [[]] * frame.n
+        self._delta_mid = [list(x) for x in zip(*mids)] if mids else [()] * frame.n
         if self.blows:
             self._slipstream(frame)
 
@@ -159,16 +167,13 @@ class SurfacePhysics(PhysicsComponent):
                r02 * an + r12 * ae + r22 * ad)
         om = qv[3:6]
         speeds = self.rotors.speeds() if self.rotors is not None else [0.0] * af.n_rotors
-        start = self.hinges.start if self.hinges is not None else None
-        pos, axes = af.rotor_poses(start)
+        pos, axes = self.rotors.live_poses(self.hinges.start if self.hinges is not None else ())
         wakes = []
         for rot, p, a, w in zip(af.rotors, pos, axes, speeds):
             rad = rot.model.radius_m
             t = rot.model.thrust_coeff_b * w * w
             if rad <= 0.0 or t <= 0.0:
                 continue
-            p = (float(p[0]), float(p[1]), float(p[2]))
-            a = (float(a[0]), float(a[1]), float(a[2]))
             wr = _cross(om, p)
             vax = max(0.0, sum((air[i] + wr[i]) * a[i] for i in range(3)))
             dv = math.sqrt(vax * vax + 2.0 * t / (self.rho * math.pi * rad * rad)) - vax
@@ -182,54 +187,71 @@ class SurfacePhysics(PhysicsComponent):
                     if f > 0.0:
                         f = min(f, left)
                         left -= f
-                        out.append((f, tc, dv))
+                        out.append((f * s.area_m2, r[0] + tc * sp[0], r[1] + tc * sp[1],
+                                    r[2] + tc * sp[2], dv[0], dv[1], dv[2]))
             if left > 0.0:
-                out.append((left, 0.0, None))
+                out.append((left * s.area_m2, r[0], r[1], r[2], 0.0, 0.0, 0.0))
             segs.append(out)
         self.segments = segs
 
     # -- once per substep ------------------------------------------------------------------
     def substep(self, k, qp, qv, qa, p, q, r, rot, air):
+        """The panels' wrench: SurfaceCoefficients.__call__ inlined (it runs per panel segment
+        per substep)."""
         rho_h = 0.5 * self.rho
         u0, v0, w0 = air
-        dm = self._delta_mid[k] if self.ctrl else ()
+        dm = self._delta_mid[k]
+        atan2, sin, cos, exp, sqrt = math.atan2, math.sin, math.cos, math.exp, math.sqrt
         fx = fy = fz = tx = ty = tz = 0.0
-        for (pos, c, n, s, area, chord, inc, cf, ci), segs in zip(self.panels, self.segments):
-            rx, ry, rz = pos
+        for (rx, ry, rz, cx, cy, cz, nx, ny, nz, sx, sy, sz, chord, inc, ci,
+             cl0, cla, kind, cd0, cdfp, cm0, cma, m, a0, s90, norm), segs in zip(
+                self._pk, self.segments):
             bu = u0 + q * rz - r * ry           # v_air + omega x r at the panel
             bv = v0 + r * rx - p * rz
             bw = w0 + p * ry - q * rx
             if ci >= 0:
                 tau, cmd = self._ctl[ci]
                 delta = dm[ci]
+                shift = inc + tau * delta
+                cmf = cmd * delta
             else:
-                tau = cmd = delta = 0.0
-            for f, tc, dv in segs:
-                if dv is None:
-                    vu, vv, vw = bu, bv, bw
-                    px, py, pz = rx, ry, rz
-                else:
-                    vu, vv, vw = bu + dv[0], bv + dv[1], bw + dv[2]
-                    px, py, pz = rx + tc * s[0], ry + tc * s[1], rz + tc * s[2]
-                vc = vu * c[0] + vv * c[1] + vw * c[2]
-                vn = vu * n[0] + vv * n[1] + vw * n[2]
+                shift, cmf = inc, 0.0
+            for fa, px, py, pz, dx, dy, dz in segs:
+                vu, vv, vw = bu + dx, bv + dy, bw + dz
+                vc = vu * cx + vv * cy + vw * cz
+                vn = vu * nx + vv * ny + vw * nz
                 v2 = vc * vc + vn * vn
                 if v2 < 1e-12:
                     continue
-                vm = math.sqrt(v2)
-                cl, cd, cm = cf(math.atan2(vn, vc) + inc, delta, tau, cmd)
-                qs = rho_h * v2 * area * f
-                sa, ca = vn / vm, vc / vm
-                fc = qs * (cl * sa - cd * ca)
-                fn = qs * (-cl * ca - cd * sa)
-                gx = fc * c[0] + fn * n[0]
-                gy = fc * c[1] + fn * n[1]
-                gz = fc * c[2] + fn * n[2]
+                a = atan2(vn, vc) + shift
+                if not -PI < a <= PI:
+                    a = atan2(sin(a), cos(a))
+                sa, ca = sin(a), cos(a)
+                s2 = sa * sa
+                cl = 2.0 * s2 * ca if a >= 0.0 else -2.0 * s2 * ca
+                cd = cd0 + cdfp * s2
+                cm = -(cl * ca + cd * sa) * (0.25 - 0.175 * (1.0 - abs(a) / HALF_PI))
+                if -HALF_PI < a < HALF_PI:
+                    w = (1.0 / ((1.0 + exp(m * (a - a0))) * (1.0 + exp(-m * (a + a0)))) - s90) * norm
+                    if w > 0.0:
+                        la = cl0 + cla * a
+                        u = 1.0 - w
+                        cl = w * la + u * cl
+                        cd = w * (cd0 + la * la * kind) + u * cd
+                        cm = w * (cm0 + cma * a + cmf) + u * cm
+                vm = sqrt(v2)
+                qs = rho_h * v2 * fa
+                sf, cf = vn / vm, vc / vm
+                fc = qs * (cl * sf - cd * cf)
+                fn = qs * (-cl * cf - cd * sf)
+                gx = fc * cx + fn * nx
+                gy = fc * cy + fn * ny
+                gz = fc * cz + fn * nz
                 mm = qs * chord * cm
                 fx += gx
                 fy += gy
                 fz += gz
-                tx += py * gz - pz * gy + mm * s[0]
-                ty += pz * gx - px * gz + mm * s[1]
-                tz += px * gy - py * gx + mm * s[2]
+                tx += py * gz - pz * gy + mm * sx
+                ty += pz * gx - px * gz + mm * sy
+                tz += px * gy - py * gx + mm * sz
         return fx, fy, fz, tx, ty, tz
