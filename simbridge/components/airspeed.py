@@ -4,8 +4,10 @@ Once per frame, at the sample times of `rate_hz`: the air-relative velocity at t
 v = R^T (v - wind) + omega x r, its component along the probe axis V_ax, the equivalent airspeed
 V_eas = V_ax sqrt(rho / rho_0) (ISA density at the vehicle's altitude), the differential
 pressure dP = sign(V_eas) V_eas^2 / ratio + offset + noise (ArduPilot's SITL pitot), and what
-the autopilot's driver makes of it: airspeed = sqrt(ratio max(dP, 0)), healthy while that is at
-least `min_healthy_m_s`. Keys: "airspeed" (m/s, ArduPilot's JSON contract key) and
+ArduPilot's driver makes of it (AP_Airspeed): the pressure low-passed per sample,
+dP_f = 0.7 dP_f + 0.3 dP, airspeed = sqrt(ratio max(dP_f, 0)), raw_airspeed from the raw dP;
+healthy while the (filtered) airspeed is at least `min_healthy_m_s` (unfiltered, the 2 Pa noise
+alone would read above 3 m/s in 1 % of the hover samples). Keys: "airspeed" (m/s, ArduPilot's JSON contract key) and
 sensors.airspeed {diff_pressure_pa, airspeed_m_s, temperature_c, healthy}. Noise comes from the
 run's one seeded stream (drawn after the other sensors of the frame).
 """
@@ -34,9 +36,11 @@ class PitotPhysics(PhysicsComponent):
         self.wind = (0.0, 0.0, 0.0)
         self.home_alt_m = 0.0
         self.normals = None
+        self.filtered_pa = 0.0
 
     def reset(self) -> None:
         self.schedule.reset()
+        self.filtered_pa = 0.0
 
     def begin_frame(self, frame) -> None:
         self.wind = frame.wind_ned
@@ -69,8 +73,10 @@ class PitotPhysics(PhysicsComponent):
         dp = math.copysign(veas * veas, veas) / cfg.ratio + cfg.offset_pa
         if cfg.noise_pa > 0.0 and self.normals is not None:
             dp += cfg.noise_pa * self.normals()
-        aspd = math.sqrt(cfg.ratio * max(dp, 0.0))
+        self.filtered_pa = f = 0.7 * self.filtered_pa + 0.3 * dp
+        aspd = math.sqrt(cfg.ratio * max(f, 0.0))
         return {"airspeed": aspd,
                 "sensors": {"airspeed": {"diff_pressure_pa": dp, "airspeed_m_s": aspd,
+                                         "raw_airspeed_m_s": math.sqrt(cfg.ratio * abs(dp)),
                                      "temperature_c": atmosphere.temperature_k(alt) - 273.15,
                                      "healthy": aspd >= cfg.min_healthy_m_s}}}

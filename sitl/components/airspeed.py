@@ -11,7 +11,8 @@
 
 ArduPilot semantics (AP_Airspeed, SITL's airspeed model): the probe gives a differential
 pressure dP = V_eas^2 / ratio (+ offset, noise), and the autopilot's airspeed is
-sqrt(ARSPD_RATIO dP), an equivalent (indicated) airspeed. V_eas = V_ax sqrt(rho / rho_0), V_ax
+sqrt(ARSPD_RATIO dP_f) of the low-passed pressure (AP_Airspeed's 0.7/0.3 filter per sample), an
+equivalent (indicated) airspeed. V_eas = V_ax sqrt(rho / rho_0), V_ax
 the air-relative speed along the probe axis (negative when the air comes from behind: dP < 0).
 Below `min_healthy_m_s` a pitot's reading is noise (at 2 m/s dP is 2 Pa, the size of the
 noise): the sensor reports `healthy: false` there, what an ArduPilot/PX4 user sees as the
