@@ -26,8 +26,8 @@ a `radius_m`. With a radius (disc area A), the shaft power follows momentum theo
 inflow V = max(0, (v_air + omega x p) . a) through the disc: the ideal power T (V + v_i),
 v_i = -V/2 + sqrt(V^2/4 + T/(2 rho A)), divided by the hover figure of merit the static model
 implies (d W^3 = T v_h / FM, v_h = sqrt(T/(2 rho A))), i.e. P = d W^3 (V + v_i) / v_h: d W^3 in
-hover, the useful power T V plus the induced power in cruise (a rotor pulling 0.6 N at 15 m/s
-needs ~7x its static power). Thrust b W^2 and the reaction torque keep the static model (seed 002
+hover, the useful power T V plus the induced power in cruise (several times the static d W^3
+at the same speed). Thrust b W^2 and the reaction torque keep the static model (seed 002
 eq. 3 neglects v^a on the propellers).
 """
 from __future__ import annotations

@@ -224,3 +224,40 @@ def test_tiltrotor_glides_at_its_lift_to_drag_ratio():
     wing_area = sum(p.area_m2 for p in af.component("surfaces") if p.model is wing)
     assert np.mean(lifts) / (q * wing_area) == pytest.approx(
         wing.cl0 + wing.cl_alpha_per_rad * float(np.mean(alphas)), abs=0.06)
+
+
+def test_wrench_is_finite_and_continuous_over_every_air_direction():
+    """Air from any direction (a tumbling vehicle, a tail-sitter in hover wind), with rotors
+    blowing and flaps deflected: the wrench is finite, zero with no air and no wake, continuous
+    in the direction (no jump between neighbouring directions on a 2 deg grid), and scales with
+    the square of the speed without slipstream."""
+    af = load_airframe("tiltrotor")
+    sim = Simulator(af)
+    sim.set_state(pos_ned=[0, 0, -50.0], rotor_speeds=[0.0] * 4)
+    pwm = [1800.0, 1300.0, 0.0, 1650.0] + [0.0] * 12
+    assert np.abs(surface_wrench(sim, (0.0, 0.0, 0.0), pwm=pwm)).max() == 0.0
+    # Lipschitz bound of the coefficients (|dC/dalpha| < 15 /rad, test_aero_coefficients) on
+    # every panel at q = rho 12^2 / 2, levers < 1 m: a 2 deg step moves the wrench less than
+    # q S_total 15 (2 deg); at the worst step, a 0.02 deg step moves it 100 x less (no jump)
+    step = math.radians(2.0)
+    bound = 0.5 * 1.2 * 144.0 * sum(p.area_m2 for p in af.component("surfaces")) * 15.0 * step
+    def wr(el, az):
+        d = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+        return surface_wrench(sim, 12.0 * d, pwm=pwm)
+    worst, where = 0.0, None
+    for el in np.radians(np.arange(-88.0, 89.0, 4.0)):
+        row = np.array([wr(el, az) for az in np.radians(np.arange(-180.0, 181.0, 2.0))])
+        assert np.isfinite(row).all()
+        jumps = np.abs(np.diff(row, axis=0)).max(axis=1)
+        k = int(np.argmax(jumps))
+        if jumps[k] > worst:
+            worst, where = jumps[k], (el, math.radians(-180.0 + 2.0 * k))
+        assert jumps.max() < bound
+    el, az = where
+    fine = np.abs(wr(el, az + step / 100) - wr(el, az)).max()
+    assert fine < worst / 50
+    w1 = surface_wrench(sim, (10.0, 1.0, 2.0), pwm=pwm)
+    w2 = surface_wrench(sim, (20.0, 2.0, 4.0), pwm=pwm)
+    np.testing.assert_allclose(w2, 4.0 * w1, rtol=1e-9, atol=1e-12)
+    with pytest.raises(ValueError):
+        sim.set_state(surface_angles=[0.0])
