@@ -261,3 +261,20 @@ def test_wrench_is_finite_and_continuous_over_every_air_direction():
     np.testing.assert_allclose(w2, 4.0 * w1, rtol=1e-9, atol=1e-12)
     with pytest.raises(ValueError):
         sim.set_state(surface_angles=[0.0])
+
+
+@pytest.mark.parametrize("channel, axis", [(0, 3), (1, 4), (3, 5)])
+def test_surface_pwm_senses_as_arduplane(channel, axis):
+    """Above 1500 us: aileron rolls right, elevator pitches nose up, rudder yaws right (the YAML's
+    PWM maps, ArduPilot's servo-function senses); below 1500 us the opposite; at 15 m/s."""
+    sim = Simulator(load_airframe("tiltrotor"))
+    sim.set_state(pos_ned=[0, 0, -50.0], rotor_speeds=[0.0] * 4)
+    air = (15.0, 0.0, 0.5)
+    out = {}
+    for us in (1500.0, 1250.0, 1750.0):
+        pwm = [1500.0, 1500.0, 0.0, 1500.0] + [0.0] * 12
+        pwm[channel] = us
+        for _ in range(200):                 # 0.2 s: let the servo reach the command
+            w = surface_wrench(sim, air, pwm=pwm)
+        out[us] = w[axis]
+    assert out[1750.0] - out[1500.0] > 0.3 and out[1250.0] - out[1500.0] < -0.3
