@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import signal
 import sys
 
@@ -10,7 +11,7 @@ from sitl.airframe import AirframeError, load_airframe
 from sitl.cli_common import add_common_arguments, setup_logging
 from sitl.geo import DEFAULT_HOME, parse_home
 from sitl.jsonlink import physics_port
-from simbridge.environment.wind import WindConfig
+from simbridge.environment.wind import Gust, WindConfig
 from simbridge.faults import FaultError, parse_fault_arg
 from simbridge.link.server import PhysicsServer, log
 from simbridge.simulator import Simulator
@@ -54,6 +55,19 @@ def _positive(text: str) -> float:
     return v
 
 
+def _gust(text: str) -> Gust:
+    """N,E,D@T[:DURATION] -> a 1-cosine gust of that peak (m/s) starting at T (s), default 2 s."""
+    try:
+        vec, when = text.split("@", 1)
+        t, _, dur = when.partition(":")
+        g = Gust(float(t), float(dur) if dur else 2.0, _vec3(vec))
+    except (ValueError, argparse.ArgumentTypeError):
+        raise argparse.ArgumentTypeError(f"expected N,E,D@T[:DURATION], got {text!r}") from None
+    if not (g.duration_s > 0 and g.start_s >= 0 and all(map(math.isfinite, (*g.peak_ned_m_s, g.start_s, g.duration_s)))):
+        raise argparse.ArgumentTypeError(f"gust needs T >= 0 and DURATION > 0, got {text!r}")
+    return g
+
+
 def _fault(text: str) -> tuple[float, dict]:
     try:
         return parse_fault_arg(text)
@@ -75,6 +89,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--turbulence", type=_nonneg, default=0.0, help="gust std per axis [m/s]")
     p.add_argument("--turbulence-time", type=_positive, default=2.0,
                    help="gust correlation time [s]")
+    p.add_argument("--gust", type=_gust, action="append", default=[], metavar="N,E,D@T[:DUR]",
+                   help="discrete 1-cosine gust of peak N,E,D m/s from sim time T over DUR s "
+                        "(default 2), repeatable")
     p.add_argument("--fault", type=_fault, action="append", default=[], metavar="KEY=VALUE@T",
                    help="scripted sensor or motor fault at sim time T [s], repeatable, applied "
                         "in order (gps.mode=lost@30, mag.disturbance_gauss=0.3,0,0@10, "
@@ -99,7 +116,7 @@ def main(argv=None) -> int:
         return 2
     port = physics_port(a.instance) if a.port is None else a.port
     sim = Simulator(af, home=a.home, seed=a.seed, physics_rate_hz=a.physics_rate,
-                    wind=WindConfig(a.wind, a.turbulence, a.turbulence_time))
+                    wind=WindConfig(a.wind, a.turbulence, a.turbulence_time, tuple(a.gust)))
     try:
         for t, spec in a.fault:
             sim.faults.add_scheduled(t, spec)      # validated again against this vehicle

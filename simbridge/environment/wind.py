@@ -3,6 +3,10 @@
 Turbulence is a first-order Gauss-Markov process per NED axis (the Dryden spectrum's low-order
 shape): w_{k+1} = a w_k + sigma sqrt(1 - a^2) n_k, a = exp(-dt / T), n_k ~ N(0, 1), so the
 stationary standard deviation is sigma and the correlation time is T. Updated once per frame.
+
+Discrete gusts (`Gust`, simbridge --gust N,E,D@T[:DURATION]): the "1 - cosine" shape of the
+airworthiness standards (MIL-F-8785C §3.7.4, CS-23.341), v(t) = peak (1 - cos(2 pi (t - t0)/D))/2
+for t0 <= t <= t0 + D, added to the steady wind and the turbulence, at the frame's middle time.
 """
 from __future__ import annotations
 
@@ -11,10 +15,25 @@ from dataclasses import dataclass
 
 
 @dataclass(frozen=True)
+class Gust:
+    start_s: float
+    duration_s: float
+    peak_ned_m_s: tuple[float, float, float]
+
+    def at(self, t: float) -> float:
+        """The gust's shape factor (0..1) at time t."""
+        x = (t - self.start_s) / self.duration_s
+        if not 0.0 <= x <= 1.0:
+            return 0.0
+        return 0.5 * (1.0 - math.cos(2.0 * math.pi * x))
+
+
+@dataclass(frozen=True)
 class WindConfig:
     steady_ned_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
     turbulence_sigma_m_s: float = 0.0
     turbulence_time_s: float = 2.0
+    gusts: tuple[Gust, ...] = ()
 
 
 class Wind:
@@ -25,16 +44,29 @@ class Wind:
         self.cfg = cfg
         self._normal = normals
         self.gust = [0.0, 0.0, 0.0]
+        self.time_s = 0.0
+        if any(g.duration_s <= 0 for g in cfg.gusts):
+            raise ValueError("a gust's duration must be > 0")
         self._dt = -1.0
         self._a = self._b = 0.0
 
     def reset(self) -> None:
         self.gust = [0.0, 0.0, 0.0]
+        self.time_s = 0.0
 
     def update(self, dt: float) -> tuple[float, float, float]:
         """Advance the turbulence by dt and return the wind NED [m/s]."""
         sigma = self.cfg.turbulence_sigma_m_s
         s = self.cfg.steady_ned_m_s
+        if self.cfg.gusts:
+            t = self.time_s + 0.5 * dt
+            self.time_s += dt
+            add = [0.0, 0.0, 0.0]
+            for gu in self.cfg.gusts:
+                k = gu.at(t)
+                if k:
+                    add = [a + k * p for a, p in zip(add, gu.peak_ned_m_s)]
+            s = (s[0] + add[0], s[1] + add[1], s[2] + add[2])
         if sigma == 0.0:
             return s
         if dt != self._dt:

@@ -194,3 +194,25 @@ def test_forward_inflow_power_follows_momentum_theory():
     thrust = sum(m.thrust_coeff_b * x * x for x in wn)
     assert p > thrust * vax                                   # at least the useful power
     assert p < 0.35 * 4 * m.drag_coeff_d * af.hover_speed_rad_s() ** 3
+
+
+def test_discrete_gust_is_one_minus_cosine_and_replays():
+    """A 1-cosine gust of 6 m/s east from t = 1 s over 2 s: zero before and after, the peak at
+    its middle, half at a quarter, on top of the steady wind; reset() replays it; the CLI parses
+    --gust N,E,D@T[:DURATION]."""
+    from simbridge.cli import parse_args
+    from simbridge.environment.wind import Gust
+    cfg = WindConfig(steady_ned_m_s=(2.0, 0.0, 0.0), gusts=(Gust(1.0, 2.0, (0.0, 6.0, 0.0)),))
+    w = Wind(cfg, NormalStream(0))
+    seq = [w.update(0.01) for _ in range(400)]                   # frame k: mid time (k + 0.5) 0.01
+    t = (np.arange(400) + 0.5) * 0.01
+    e = np.array([s[1] for s in seq])
+    want = np.where((t >= 1.0) & (t <= 3.0), 3.0 * (1.0 - np.cos(np.pi * (t - 1.0))), 0.0)
+    np.testing.assert_allclose(e, want, atol=1e-12)
+    assert all(s[0] == 2.0 for s in seq)
+    w.reset()
+    assert [w.update(0.01) for _ in range(400)] == seq
+    a = parse_args(["--gust", "0,6,0@1:2", "--gust=-3,0,1@5"])     # "=": a negative first
+    assert a.gust == [Gust(1.0, 2.0, (0.0, 6.0, 0.0)), Gust(5.0, 2.0, (-3.0, 0.0, 1.0))]
+    with pytest.raises(SystemExit):
+        parse_args(["--gust", "0,6@1"])
