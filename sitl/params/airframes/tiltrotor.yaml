@@ -31,7 +31,7 @@
 # point; ArduPilot SITL's plane wing, SIM_Plane.h: S 0.45 m^2, b 1.88 m, c 0.24 m; PX4's gz
 # tiltrotor 5 kg on 2 x 0.5 m^2):
 #   - mass 2.5 kg, wing S = 0.45 m^2, b = 1.88 m, c = 0.24 m, AR 7.85: wing loading 54 N/m^2,
-#     stall ~8.5 m/s at the model's C_L,max ~1.3, cruise 12-15 m/s (C_L 0.75-0.45);
+#     stall 8.5 m/s at the model's C_L,max 1.21 (12.4 deg), cruise 12-15 m/s (C_L 0.75-0.45);
 #   - inertia: wing 0.4 kg (Ixx = m b^2/12 = 0.118), four 100 g motor groups at (+-0.35, +-0.45)
 #     (0.081 / 0.049 / 0.130), 1.2 kg fuselage and battery (Iyy ~0.05), 150 g tail at -0.8 m
 #     (Iyy, Izz +0.084): J = (0.21, 0.19, 0.38) kg m^2 (PX4's 5 kg models scaled by mass: 0.24 /
@@ -40,7 +40,7 @@
 #     rpm), 1100 rad/s max: thrust-to-weight 2.4; d = 2.0e-7 N m s^2, i.e. figure of merit 0.60
 #     in hover (ideal power T^1.5 / sqrt(2 rho A) = 43 W per rotor, shaft d W^3 = 73 W); with the
 #     0.8 motor+ESC efficiency the hover draws ~365 W electrical (notes: 359 W), ~25 A at 4S;
-#   - wing: cambered section, C_L0 0.3, C_La = 2 pi/(1 + 2/AR) = 5.0 /rad, stall 14 deg, C_D0
+#   - wing: cambered section, C_L0 0.3, C_La = 2 pi/(1 + 2/AR) = 5.0 /rad, stall 12 deg, C_D0
 #     0.02, e 0.85, C_m0 -0.05 about its quarter chord; 3 deg dihedral; the quarter chord 2 cm
 #     ahead of the CoM; outer halves carry 25 %-chord ailerons (+-20 deg);
 #   - tail: horizontal 0.45 x 0.15 m (volume 0.5) at -0.8 m, incidence -2 deg (trim at ~14 m/s:
@@ -120,7 +120,7 @@ aero_models:
     aspect_ratio: 7.85           # b^2 / S of the whole wing (each half uses it)
     cl0: 0.30
     cl_alpha_per_rad: 5.01       # 2 pi / (1 + 2 / AR)
-    stall_deg: 14
+    stall_deg: 16                # the blend's alpha_0: C_L,max 1.21 at 12.4 deg (the blend softens it)
     blend_m: 30
     cd0: 0.020
     oswald: 0.85
