@@ -278,3 +278,25 @@ def test_surface_pwm_senses_as_arduplane(channel, axis):
             w = surface_wrench(sim, air, pwm=pwm)
         out[us] = w[axis]
     assert out[1750.0] - out[1500.0] > 0.3 and out[1250.0] - out[1500.0] < -0.3
+
+
+@pytest.mark.parametrize("body, match", [
+    ("surfaces:\n  - {name: w, model: nope, position_frd_m: [0, 0, 0], span_m: 1, chord_m: 0.2}\n",
+     r"surfaces\[0\]\.model: 'nope' is not in aero_models"),
+    ("surfaces:\n  - {name: w, position_frd_m: [0, 0, 0], span_m: 1, chord_m: 0.2, colour: red}\n",
+     r"surfaces\[0\]\.colour: unknown key"),
+    ("surfaces:\n  - {name: w, position_frd_m: [0, 0, 0], span_m: 1, chord_m: 0.2,\n"
+     "     control: {channel: 4}}\n", r"control channels \[4\] are rotor or hinge outputs"),
+    ("surfaces:\n  - {name: w, position_frd_m: [0, 0, 0], span_m: 1, chord_m: 0.2,\n"
+     "     normal_frd: [1, 0, 0]}\n", r"normal_frd: must be perpendicular"),
+    ("aero_models:\n  m: {aspect_ratio: 6, stall_deg: 95}\n", r"stall_deg: must be below 90"),
+    ("airspeed: {rate_hz: 0}\n", r"airspeed\.rate_hz: must be > 0"),
+])
+def test_surface_yaml_errors_name_the_key(tmp_path, body, match):
+    from sitl.airframe import AirframeError
+    base = ONE_PANEL.format(pos=[0, 0, 0], rotor_x=0.5, axis=[0, 0, -1])
+    (tmp_path / "base.yaml").write_text(base)
+    p = tmp_path / "bad.yaml"
+    p.write_text("inherit: base.yaml\n" + body)
+    with pytest.raises(AirframeError, match=match):
+        load_airframe(str(p))
