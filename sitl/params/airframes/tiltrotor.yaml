@@ -52,7 +52,9 @@
 name: tiltrotor
 description: Quad tilt-rotor convertible (seed 002 FW-VTOL class), flown as a quadrotor in hover for now
 vehicle: copter                 # QuadPlane mode table comes with the tilt-rotor law (issue #11)
-mav_type: VTOL_TILTROTOR        # MAV_TYPE 21
+mav_type: QUADROTOR             # VTOL_TILTROTOR (21) with the QuadPlane mode table: pymavlink, MAVProxy
+                                # and QGC read type 21 as a plane and send ArduPlane mode numbers
+                                # (GUIDED 15), which the copter table refuses
 frame_class: quad
 controller: os4                 # hover only, tilt at 0 (see STATUS above)
 allocator: effectiveness
