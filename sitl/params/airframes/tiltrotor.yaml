@@ -3,8 +3,9 @@
 # cruise (forward), and control surfaces for torque in wing-borne flight (ailerons, elevator,
 # rudder). Seed §4.3: F = F_0(R, v^a) - T_c R Q(s_0) e_3 with Q(s_0^*) = I at hover.
 #
-# STATUS (issue #11, part 1): the physics is complete (wing and tails over +-180 deg, control
-# surfaces, slipstream, wind, pitot, power); the autopilot flies it only as a quadrotor with the
+# STATUS (issue #11, part 1): the physics side is in (wing and tails over +-180 deg, control
+# surfaces, slipstream, wind, gusts, pitot, inflow-dependent power; the rotor thrust is still the
+# static b W^2, no advance-ratio loss); the autopilot flies it only as a quadrotor with the
 # tilt at hover (controller os4, the generic effectiveness allocation). The tilt-rotor law of
 # §4.3 (body pitch held for best lift, s_0 and T_c giving the force, surfaces allocated with the
 # dynamic pressure) and ArduPlane's QuadPlane modes come next: no forward flight is claimed.
