@@ -9,6 +9,8 @@ Steps: wait for the vehicle and its pre-arm checks, GUIDED, arm, NAV_TAKEOFF to 
 vehicle reports in POSITION_TARGET_LOCAL_NED, --alt above it), fly --distance metres north
 (SET_POSITION_TARGET_LOCAL_NED), land (NAV_LAND) and wait for the auto-disarm. Prints what it
 measured; exits 0 when every step worked and the hover error stayed within --tolerance.
+With --json-out FILE the same figures go to FILE as JSON (keys: climb_s, hover_max_error_m,
+hover_samples, flight_s, arrival_error_m, land_s, land_offset_m, landed, pass, error, error_kind).
 Times are simulated time (from the vehicle's time_boot_ms), so it behaves the same at any
 --speedup; the wall-clock timeouts only catch a dead link.
 """
@@ -17,7 +19,7 @@ from __future__ import annotations
 import math
 import sys
 
-from gcs_scripts import script_parser
+from gcs_scripts import add_json_out, script_parser, write_json_out
 from gcs_scripts.client import M, ClientError, NoHeartbeat, Vehicle
 
 ESTIMATORS = {"truth": 10, "ekf": 3, "complementary": 0}
@@ -65,13 +67,25 @@ def main(argv=None) -> int:
     ap.add_argument("--no-target", dest="use_target", action="store_false",
                     help="take the take-off point from the last LOCAL_POSITION_NED before "
                          "NAV_TAKEOFF, not from the vehicle's POSITION_TARGET_LOCAL_NED")
+    add_json_out(ap)
     args = ap.parse_args(argv)
+    figures: dict = {"alt_m": args.alt, "hold_s": args.hold, "distance_m": args.distance,
+                     "tolerance_m": args.tolerance, "landed": False, "pass": False,
+                     "error": None, "error_kind": None}
+    try:
+        return _fly(args, figures)
+    finally:
+        write_json_out(args.json_out, figures)
+
+
+def _fly(args, figures: dict) -> int:
     v = Vehicle(args.connect, wall_timeout=args.wall_timeout, echo_texts=True, track=True)
     print(f"takeoff_land: waiting for a vehicle on {args.connect}")
     try:
         v.connect(timeout=args.wall_timeout)
-    except NoHeartbeat:
+    except NoHeartbeat as exc:
         print("FAIL: no heartbeat")
+        figures.update(error=str(exc), error_kind="NoHeartbeat")
         return 1
     print(f"  vehicle sysid {v.sysid}, mode {v.m.flightmode}")
     pos_target = []                # (t_sim, n, e, d): the vehicle's POSITION_TARGET_LOCAL_NED
@@ -115,6 +129,7 @@ def main(argv=None) -> int:
                "take-off altitude", sim_s=60)
         t_climb = v.t_sim - t_arm
         print(f"  reached {args.alt:g} m in {t_climb:.1f} s after arming")
+        figures["climb_s"] = t_climb
         # hold: measure the 3-D error from the target for args.hold simulated seconds
         elapsed = v.clock.stopwatch()
         max_err, n = 0.0, 0
@@ -124,6 +139,7 @@ def main(argv=None) -> int:
             max_err = max(max_err, err)
             n += 1
         print(f"  hover {args.hold:g} s: max position error {max_err:.3f} m over {n} samples")
+        figures.update(hover_max_error_m=max_err, hover_samples=n)
         # fly north
         goal = (target[0] + args.distance, target[1], target[2])
         elapsed = v.clock.stopwatch()
@@ -132,15 +148,20 @@ def main(argv=None) -> int:
                f"{args.distance:g} m north", sim_s=120)
         print(f"  flew {args.distance:g} m in {elapsed():.1f} s, "
               f"arrival error {math.dist(v.pos(), goal):.2f} m")
+        figures.update(flight_s=elapsed(), arrival_error_m=math.dist(v.pos(), goal))
         t_land = v.land(sim_s=120)
         print(f"  landed and disarmed {t_land:.1f} s after LAND, "
               f"{math.dist(v.pos()[:2], goal[:2]):.2f} m from the point")
+        figures.update(land_s=t_land, land_offset_m=math.dist(v.pos()[:2], goal[:2]),
+                       landed=True)
     except ClientError as exc:
         print(f"FAIL: {exc}")
+        figures.update(error=str(exc), error_kind=type(exc).__name__)
         save_plot(args.plot, v.track, None)
         return 1
     save_plot(args.plot, v.track, (target, args.hold))
     ok = max_err <= args.tolerance
+    figures["pass"] = ok
     print(f"{'PASS' if ok else 'FAIL'}: hover error {max_err:.3f} m "
           f"({'<=' if ok else '>'} {args.tolerance:g} m)")
     return 0 if ok else 1

@@ -22,6 +22,7 @@ from sitl.airframe import AirframeError, available_airframes, load_airframe
 from sitl.cli_common import add_common_arguments, setup_logging
 from sitl.geo import DEFAULT_HOME, parse_home
 from sitl.ports import default_mavlink_urls, physics_port, sysid_for
+from sitl.slots import die_with_parent
 
 log = logging.getLogger(__name__)
 
@@ -157,10 +158,11 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     env = dict(os.environ)
-    # children ignore the terminal's Ctrl-C; the launcher stops them in order
-    sim = subprocess.Popen(sim_cmd, env=env, start_new_session=True)
+    # children ignore the terminal's Ctrl-C; the launcher stops them in order; if the launcher
+    # is killed (SIGKILL) they get SIGTERM from the kernel instead of living on as orphans
+    sim = subprocess.Popen(sim_cmd, env=env, start_new_session=True, preexec_fn=die_with_parent)
     time.sleep(0.05)
-    ap = subprocess.Popen(ap_cmd, env=env, start_new_session=True)
+    ap = subprocess.Popen(ap_cmd, env=env, start_new_session=True, preexec_fn=die_with_parent)
     reason = ""
     code = 0
     try:

@@ -4,12 +4,14 @@ stop, state dir and output.
     with SitlProcess(tmp_path, airframe="os4", speedup=0, links=1) as s:
         run_my_client(f"udpin:127.0.0.1:{s.gcs_port}")
 
-Each process gets an `--instance` whose physics port (9002 + 10 N, `sitl.jsonlink`) is free at
-start (a `sitl` left over from an interrupted run, or one started by hand, would otherwise make
-simbridge exit with "cannot bind"); the search starts at a pid-dependent offset so that two
-concurrent test runs are unlikely to collide, and skips every busy port. Ground-station links are
-`udpout` to free local UDP ports (the client listens with `udpin:`). `params` are written into the
-state dir's `params.parm` before start (the autopilot loads them as stored parameters).
+Each process claims an `--instance` slot (`sitl.slots.claim_instance`): a lock file per slot
+held while the process runs, so concurrent test runs and campaign workers on one host never get
+the same instance, and a bind probe of the slot's UDP block (9002 + 10 N ..), so a `sitl` left
+over from an interrupted run or started by hand is skipped too. The search starts at a
+pid-dependent offset. Ground-station links are `udpout` to the slot's own ports 9003 + 10 N, ...
+(the client listens with `udpin:`). `params` are written into the state dir's `params.parm`
+before start (the autopilot loads them as stored parameters). The launcher gets SIGTERM if the
+process that started it dies (`sitl.slots.die_with_parent`), so a killed test run leaves no sitl.
 """
 from __future__ import annotations
 
@@ -24,21 +26,13 @@ from pathlib import Path
 
 from sitl.jsonlink import physics_port
 from sitl.ports import sysid_for
+from sitl.slots import Slot, claim_instance, die_with_parent, is_claimed, udp_port_free
 
 REPO = Path(__file__).resolve().parents[1]
 FIRST_INSTANCE, LAST_INSTANCE = 11, 200           # 0..10 are left to people running `sitl` by hand
 
 _lock = threading.Lock()
 _next = FIRST_INSTANCE + os.getpid() % (LAST_INSTANCE - FIRST_INSTANCE)
-
-
-def udp_port_free(port: int, host: str = "127.0.0.1") -> bool:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        try:
-            s.bind((host, port))
-        except OSError:
-            return False
-    return True
 
 
 def free_udp_port(host: str = "127.0.0.1") -> int:
@@ -49,16 +43,28 @@ def free_udp_port(host: str = "127.0.0.1") -> int:
 
 
 def next_instance() -> int:
-    """The next instance number in FIRST..LAST (round robin) whose physics port is free now."""
+    """The next instance number in FIRST..LAST (round robin) whose physics port is free and
+    whose slot nobody has claimed now (not held: prefer `claim()` when starting a process)."""
     global _next
     n_range = LAST_INSTANCE - FIRST_INSTANCE + 1
     with _lock:
         for _ in range(n_range):
             n = _next
             _next = FIRST_INSTANCE + (n + 1 - FIRST_INSTANCE) % n_range
-            if udp_port_free(physics_port(n)):
+            if udp_port_free(physics_port(n)) and not is_claimed(n):
                 return n
     raise RuntimeError(f"no free sitl instance in {FIRST_INSTANCE}..{LAST_INSTANCE}")
+
+
+def claim() -> Slot:
+    """Claim (lock) the next free instance slot in FIRST..LAST, round robin; release() it when
+    its process has ended."""
+    global _next
+    n_range = LAST_INSTANCE - FIRST_INSTANCE + 1
+    with _lock:
+        slot = claim_instance(FIRST_INSTANCE, LAST_INSTANCE, start=_next)
+        _next = FIRST_INSTANCE + (slot.instance + 1 - FIRST_INSTANCE) % n_range
+    return slot
 
 
 class SitlProcess:
@@ -69,19 +75,29 @@ class SitlProcess:
     params:   {name: value} stored in the state dir before start
     faults:   `--fault` specs ("gps.mode=lost@30"); seed, wind: as the `sitl` flags
     extra:    further launcher arguments
-    Attributes: instance, sysid, gcs_ports (gcs_port = the first), state_dir, out_path, proc.
+    instance: a given instance number (not claimed); slot: a claimed `sitl.slots.Slot` to use
+              (released by stop()); neither: a slot is claimed here
+    Attributes: instance, slot, sysid, gcs_ports (gcs_port = the first), state_dir, out_path,
+    proc, cmd.
     """
 
     def __init__(self, workdir: Path, *, airframe: str = "os4", speedup: float = 0,
                  links: int | list[int] = 1, params: dict[str, float] | None = None,
                  faults=(), seed: int | None = None, wind=None, extra=(),
-                 instance: int | None = None, mavlink_urls=(), cwd: Path | None = None):
+                 instance: int | None = None, mavlink_urls=(), cwd: Path | None = None,
+                 slot: Slot | None = None):
         workdir = Path(workdir)
-        self.instance = next_instance() if instance is None else int(instance)
+        if slot is None and instance is None:
+            slot = claim()
+        self.slot: Slot | None = slot
+        self.instance = self.slot.instance if self.slot else int(instance)
         self.sysid = sysid_for(self.instance)
         self.airframe = airframe
-        self.gcs_ports = ([free_udp_port() for _ in range(links)] if isinstance(links, int)
-                          else [int(p) for p in links])
+        if isinstance(links, int):
+            self.gcs_ports = [self.slot.gcs_port(k) if self.slot and k < 9 else free_udp_port()
+                              for k in range(links)]
+        else:
+            self.gcs_ports = [int(p) for p in links]
         self.gcs_port = self.gcs_ports[0] if self.gcs_ports else None
         self.state_dir = workdir / f"state-{self.instance}"
         if params:
@@ -107,8 +123,12 @@ class SitlProcess:
         self.out_path = workdir / f"sitl-{self.instance}.log"
         workdir.mkdir(parents=True, exist_ok=True)
         self._out = open(self.out_path, "w")
-        self.proc = subprocess.Popen(cmd, stdout=self._out, stderr=subprocess.STDOUT,
-                                     cwd=cwd or REPO)
+        try:
+            self.proc = subprocess.Popen(cmd, stdout=self._out, stderr=subprocess.STDOUT,
+                                         cwd=cwd or REPO, preexec_fn=die_with_parent)
+        except BaseException:
+            self._release()
+            raise
 
     # -- state --------------------------------------------------------------------------------
     def running(self) -> bool:
@@ -155,14 +175,19 @@ class SitlProcess:
         finally:
             if not self._out.closed:
                 self._out.close()
+            if self.proc.poll() is not None:
+                self._release()
         return self.proc.returncode
+
+    def _release(self) -> None:
+        if self.slot is not None:
+            self.slot.release()
 
     def __enter__(self) -> SitlProcess:
         return self
 
     def __exit__(self, *exc) -> None:
-        if self.running():
-            self.stop()
+        self.stop()
 
 
-__all__ = ["REPO", "SitlProcess", "free_udp_port", "next_instance", "udp_port_free"]
+__all__ = ["REPO", "SitlProcess", "claim", "free_udp_port", "next_instance", "udp_port_free"]

@@ -12,11 +12,19 @@ from sitl.geo import DEFAULT_HOME, GeoOrigin
 
 
 class OfflineLoop:
+    """wind: a simbridge WindConfig (default calm); faults: `--fault` specs ("gps.mode=lost@30")
+    scheduled in simulated time; state_dir: where the autopilot writes its logs (.flight, ...)
+    and reads params.parm, as `sitl --state-dir` (None: no files). `close()` flushes the logs."""
+
     def __init__(self, airframe: Airframe, home: GeoOrigin = DEFAULT_HOME, seed: int = 0,
-                 params: dict | None = None):
+                 params: dict | None = None, wind=None, faults=(), state_dir=None):
+        from simbridge.faults import parse_fault_arg
         from simbridge.simulator import Simulator
-        self.sim = Simulator(airframe, home, seed)
-        self.ap = Autopilot(airframe, home, AutopilotOptions(mavlink_urls=()))
+        self.sim = Simulator(airframe, home, seed, wind=wind)
+        for spec in faults:
+            self.sim.faults.add_scheduled(*parse_fault_arg(spec))
+        self.ap = Autopilot(airframe, home, AutopilotOptions(mavlink_urls=(),
+                                                             state_dir=state_dir))
         for k, v in (params or {}).items():
             ok, why = self.ap.params.set(k, v, persist=False)
             if not ok:
@@ -51,6 +59,11 @@ class OfflineLoop:
             if r.result != MavResult.ACCEPTED:
                 raise RuntimeError(r.reason or f"refused: {r.result!r}")
         return self.run_for(settle_s)
+
+    def close(self) -> None:
+        self.ap.logs.close()
+        if self.ap._events:
+            self.ap._events.close()
 
     @property
     def commander(self):
