@@ -1,10 +1,13 @@
 """Whole-SITL fixtures: a `sitl` launcher subprocess (sitl.testing.SitlProcess) and the ground
-station client (gcs_scripts.client.Vehicle) listening for it over UDP."""
+station client (gcs_scripts.client.Vehicle) listening for it over UDP, from the project's pytest
+plugin (sitl/pytest_plugin.py; imported here too so a checkout without the installed entry
+point gets the same fixtures and the logs attached to failing tests)."""
 from __future__ import annotations
 
 import pytest
 
-from gcs_scripts.client import M, Vehicle, WaitTimeout
+from gcs_scripts.client import Vehicle, WaitTimeout
+from sitl.pytest_plugin import pytest_runtest_makereport, sitl_vehicle, sitl_vehicle_factory  # noqa: F401
 from sitl.testing import REPO, SitlProcess, free_udp_port, next_instance
 
 Sitl = SitlProcess
@@ -32,24 +35,11 @@ class Gcs(Vehicle):
 
 
 @pytest.fixture()
-def sitl_factory(tmp_path):
+def sitl_factory(sitl_vehicle_factory):
     """make(speedup=0, extra=(), airframe="os4") -> (Sitl, Gcs): connected, LOCAL_POSITION_NED
-    at 20 Hz on the Gcs link."""
-    running: list[SitlProcess] = []
-    gcss: list[Gcs] = []
-
+    at 20 Hz on the Gcs link (the plugin's factory with this folder's client)."""
     def make(speedup: float = 0, extra=(), airframe: str = "os4"):
-        s = SitlProcess(tmp_path, airframe=airframe, speedup=speedup, extra=extra)
-        running.append(s)
-        g = Gcs(s.gcs_port)
-        gcss.append(g)
-        g.connect(process=s)
-        g.set_rate(M.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 20)
-        return s, g
-
-    yield make
-    for g in gcss:
-        g.close()
-    for s in running:
-        if s.running():
-            s.stop()
+        g = sitl_vehicle_factory(airframe=airframe, speedup=speedup, extra=extra, links=1,
+                                 client=lambda s: Gcs(s.gcs_port), connect_timeout=30.0)
+        return g.sitl, g
+    return make
