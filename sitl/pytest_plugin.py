@@ -33,10 +33,10 @@ from pathlib import Path
 
 import pytest
 
-from gcs_scripts.client import M, Vehicle
 from sitl.slots import kill_tree
-from sitl.testing import SitlProcess
 
+# the client (pymavlink) and sitl.testing are imported when a fixture is used, not when pytest
+# loads the plugin (it is loaded in every pytest run of an environment that has pysitl)
 _VEHICLES = pytest.StashKey[list]()
 OUTPUT_LINES = 60
 TEXTS = 20
@@ -54,7 +54,8 @@ def pytest_configure(config):
                    "wind=None, extra=()): how the sitl_vehicle fixture starts its vehicle")
 
 
-def _default_client(s: SitlProcess) -> Vehicle:
+def _default_client(s):
+    from gcs_scripts.client import Vehicle
     return Vehicle(s.url(0), source_system=250, wall_timeout=90.0, diagnose=True)
 
 
@@ -64,6 +65,8 @@ def sitl_vehicle_factory(request, tmp_path):
     links=2, client=None, connect_timeout=60) -> a connected client with `.sitl` (the
     `sitl.testing.SitlProcess`). client: a callable SitlProcess -> client (default: a
     `gcs_scripts.client.Vehicle` on link 0); links: ground-station links (>= 1)."""
+    from gcs_scripts.client import M
+    from sitl.testing import SitlProcess
     vehicles: list = []
     request.node.stash[_VEHICLES] = vehicles
     n = 0

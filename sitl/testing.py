@@ -115,7 +115,7 @@ class SitlProcess:
         if seed is not None:
             cmd += ["--seed", str(seed)]
         if wind is not None:
-            cmd += ["--wind", ",".join(str(float(w)) for w in wind)]
+            cmd += ["--wind=" + ",".join(str(float(w)) for w in wind)]   # "=": a leading minus
         for f in faults:
             cmd += ["--fault", f]
         cmd += [str(a) for a in extra]

@@ -53,6 +53,10 @@ class RayExecutor:
     def __init__(self, workers: int | None, cpus_per_run: float, address: str | None = None):
         import ray
         os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+        # Ray starts workers at nice 15 by default; a SITL pair in lockstep starved by every
+        # other process on the host runs several times slower (seen: 6x on a loaded 2-core
+        # machine). A cluster started with `ray start` needs RAY_worker_niceness=0 set there.
+        os.environ.setdefault("RAY_worker_niceness", "0")
         self.ray = ray
         self._started = not ray.is_initialized()
         if self._started:

@@ -21,7 +21,6 @@ import json
 import os
 import resource
 import shutil
-import signal
 import socket
 import subprocess
 import sys
@@ -41,6 +40,10 @@ INJECT_ENV = "SITL_CAMPAIGN_INJECT"
 
 class InfraError(RuntimeError):
     """The attempt could not be run (machine, ports, processes): retry it elsewhere/later."""
+
+
+class SetupError(RuntimeError):
+    """The scenario cannot run as written (sitl rejected its arguments): an error, not retried."""
 
 
 def _cpu_children() -> float:
@@ -152,6 +155,8 @@ def _run_sitl(camp: Campaign, scn: dict, adir: Path, attempt: int) -> dict:
                 if "cannot bind" in out or "Address already in use" in out:
                     raise InfraError(f"port clash on instance {slot.instance}: "
                                      f"{_last_line(out, 'cannot bind')}")
+                if sitl.proc.returncode == 2:            # usage / airframe / argument error
+                    raise SetupError(f"sitl refused the scenario: {_last_line(out, 'error')}")
                 if not connected:
                     raise InfraError(f"sitl exited ({sitl.proc.returncode}) before a heartbeat: "
                                      f"{_last_line(out)}")
@@ -287,4 +292,4 @@ def _do(c, a: dict):
     raise ValueError(do)
 
 
-__all__ = ["InfraError", "run_attempt"]
+__all__ = ["InfraError", "SetupError", "run_attempt"]

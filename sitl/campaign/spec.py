@@ -216,8 +216,13 @@ def _check_matrix(c, m) -> dict:
         p = ("matrix", axis)
         vals = _as_list(c, v, p, axis)
         if axis == "airframe":
+            from sitl.airframe import AirframeError, load_airframe
             for i, a in enumerate(vals):
                 c.type(a, p + (i,), str)
+                try:
+                    load_airframe(a)
+                except AirframeError as exc:
+                    c.fail(p + (i,), str(exc).splitlines()[0])
         elif axis == "params":
             names = set()
             for i, s in enumerate(vals):

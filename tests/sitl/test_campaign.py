@@ -34,6 +34,7 @@ FLIGHT = """\
 name: {name}
 timeout_s: {timeout}
 matrix:
+  wind: [[-1, 0, 0]]
   seed: {seeds}
 script:
   module: gcs_scripts.takeoff_land

@@ -48,6 +48,7 @@ def err(text: str) -> str:
     (BASE.replace('"landed and hover < 0.2"', '"__import__(1)"'), "c.yaml:15:",
      "only abs(), min(), max()"),
     (BASE.replace("{run_dir}", "{rundir}"), "c.yaml:10:", "unknown substitution"),
+    (BASE.replace("[os4]", "[os4, nosuch]"), "c.yaml:4:", "matrix.airframe.1:"),
     (BASE.replace("runner: sitl", "runner: gazebo"), "c.yaml:2:", "runner: must be one of"),
     (BASE.replace("name: t\n", ""), "c.yaml:1:", "missing key 'name'"),
     (BASE.replace("runner: sitl", "runner: offline"), "c.yaml:", "needs an `offline` section"),
