@@ -1,4 +1,4 @@
-# OS4 in three winds, with and without a 10 s GPS outage during the hover, over 2 seeds (12 runs),
+# OS4 in three winds, with and without a 10 s GPS outage (end of the hover and the flight north), over 2 seeds (12 runs),
 # each flying gcs_scripts/takeoff_land.py (5 m take-off, 10 s hover, 20 m north, land).
 #   sitl-campaign run examples/campaigns/os4_wind_gps.yaml             # local Ray, all cores
 #   sitl-campaign run examples/campaigns/os4_wind_gps.yaml --backend inline   # no Ray
@@ -16,7 +16,7 @@ matrix:
   wind: [[0, 0, 0], [-3, 0, 0], [5, 2, 0]]          # N, E, D m/s
   fault:
     - []
-    - ["gps.mode=lost@15", "gps.clear@25"]          # sim time: the hover is ~12..22 s
+    - ["gps.mode=lost@15", "gps.clear@25"]          # sim time: hover ~8..18 s, then 20 m north
   seed: [0, 1]
 script:
   module: gcs_scripts.takeoff_land

@@ -192,7 +192,7 @@ def _plot(args) -> int:
             ax.annotate(f"n={n}", (pos[xi], 0), xycoords=("data", "axes fraction"),
                         ha="center", va="bottom", fontsize=7)
         if g is not None:
-            ax.plot([], [], "o", color=color, label=f"{args.by}={g}")
+            ax.plot([], [], "o", color=color, label=f"{args.by}={g or '(none)'}")
     ax.plot([], [], "x", color="red", label="not ok")
     ax.set_xticks(range(len(xs)), xs)
     ax.set_xlabel(args.x)
