@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 
 from gcs_scripts import script_parser
 from gcs_scripts import omni_link as omni
@@ -44,6 +45,7 @@ def main(argv=None) -> int:
     v = connect(args, "figure8")
     if v is None:
         return 1
+    wall0 = time.time()
     rec = []                       # (t, pos, desired)
     try:
         home, start = omni.start(v, args.estimator, Z)
@@ -71,7 +73,9 @@ def main(argv=None) -> int:
         print(f"  landed and disarmed {v.land():.1f} s after LAND")
     except Fail as exc:
         print(f"FAIL: {exc}")
+        omni.save_video(args, v, wall0)
         return 1
+    omni.save_video(args, v, wall0)
     err = [(s, math.dist(p, d)) for s, p, d in rec if s >= args.skip]
     if not err:
         print("FAIL: no samples after the transient")

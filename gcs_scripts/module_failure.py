@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 
 from gcs_scripts import script_parser
 from gcs_scripts import omni_link as omni
@@ -33,6 +34,7 @@ def main(argv=None) -> int:
     v = connect(args, "module_failure")
     if v is None:
         return 1
+    wall0 = time.time()
     try:
         home, hold = omni.start(v, args.estimator, args.alt,
                              {"SIM_FAULT_ENABLE": (1, MAV.MAV_PARAM_TYPE_INT8)})
@@ -51,7 +53,9 @@ def main(argv=None) -> int:
         print(f"  landed and disarmed {t_land:.1f} s after LAND, {touchdown:.2f} m from the point")
     except Fail as exc:
         print(f"FAIL: {exc}")
+        omni.save_video(args, v, wall0)
         return 1
+    omni.save_video(args, v, wall0)
     save_plot(args.plot, v.track, t_fail, hold)
     ok = dev <= args.max_error
     print(f"{'PASS' if ok else 'FAIL'}: deviation {dev:.3f} m "

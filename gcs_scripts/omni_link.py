@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 from gcs_scripts.client import M, ClientError, NoHeartbeat, Vehicle
+from gcs_scripts.video import add_video_args, save_video  # noqa: F401 (the scripts' --video)
 from sitl.geometry import quat_angle_between as quat_angle
 from sitl.geometry import quat_mul
 
@@ -58,12 +59,14 @@ def on_position(callback):
 
 
 def add_common_args(ap) -> None:
-    """--connect, --estimator, --plot, --wall-timeout: what every experiment script takes."""
+    """--connect, --estimator, --plot, --wall-timeout, --video (gcs_scripts/video.py): what every
+    experiment script takes."""
     ap.add_argument("--connect", default="udpin:127.0.0.1:14550", help="pymavlink URL")
     ap.add_argument("--estimator", choices=("vehicle", *ESTIMATORS), default="vehicle",
                     help="set AHRS_EKF_TYPE before arming (default: leave it)")
     ap.add_argument("--plot", default=None, metavar="PNG", help="save the figure")
     ap.add_argument("--wall-timeout", type=float, default=60.0, help="dead-link timeout, s")
+    add_video_args(ap)
 
 
 def connect(args, name: str) -> Vehicle | None:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 
 from gcs_scripts import script_parser
 from gcs_scripts import omni_link as omni
@@ -38,6 +39,7 @@ def main(argv=None) -> int:
     v = connect(args, "omni_rotate")
     if v is None:
         return 1
+    wall0 = time.time()
     rec = []                      # (s, pos, q_target)
     try:
         home, hold = omni.start(v, args.estimator, args.alt)
@@ -65,7 +67,9 @@ def main(argv=None) -> int:
         print(f"  landed and disarmed {v.land():.1f} s after LAND")
     except Fail as exc:
         print(f"FAIL: {exc}")
+        omni.save_video(args, v, wall0)
         return 1
+    omni.save_video(args, v, wall0)
     if not rec:
         print("FAIL: no samples")
         return 1

@@ -80,6 +80,9 @@ def parse_args(argv=None) -> argparse.Namespace:
                         "in order (gps.mode=lost@30, mag.disturbance_gauss=0.3,0,0@10, "
                         "baro.clear@60, motor.off=2@20, motor.ok=2@40, clear@90; see "
                         "docs/faults.md)")
+    p.add_argument("--viewer", action="store_true",
+                   help="MuJoCo's interactive viewer on the live simulation (needs a display; "
+                        "without one: a message and normal operation)")
     add_common_arguments(p)
     a = p.parse_args(argv)
     if a.instance < 0:
@@ -106,10 +109,17 @@ def main(argv=None) -> int:
     except FaultError as exc:
         _log.error("error: argument --fault: %s", exc)
         return 2
+    viewer = None
+    if a.viewer:
+        from simbridge.render.viewer import open_viewer
+        viewer = open_viewer(af, _log.warning)
     try:
-        server = PhysicsServer(sim, a.host, port)
+        server = PhysicsServer(sim, a.host, port,
+                               on_state=viewer.after_frame if viewer is not None else None)
     except OSError as exc:
         _log.error("error: cannot bind udp %s:%s: %s", a.host, port, exc)
+        if viewer is not None:
+            viewer.close()
         return 1
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: server.stop())
@@ -119,6 +129,8 @@ def main(argv=None) -> int:
         server.serve_forever()
     finally:
         server.close()
+        if viewer is not None:
+            viewer.close()
     st = server.stats
     per = server.busy_s / st["stepped"] * 1e6 if st.get("stepped") else 0.0
     log(f"stopped at t={sim.time_s:.3f} s: " + ", ".join(f"{k} {v}" for k, v in st.items())

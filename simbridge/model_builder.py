@@ -73,10 +73,11 @@ def hub_inertial(af: Airframe, moving) -> tuple[float, np.ndarray, np.ndarray]:
     return m_hub, com, j_hub
 
 
-def _render(parts: dict[str, MjcfPart]) -> tuple[str, str]:
-    """(vehicle children, actuator elements): every part's elements nested by body name."""
+def _render(parts: dict[str, MjcfPart], extra=()) -> tuple[str, str, str]:
+    """(vehicle children, world children, actuator elements): every part's elements nested by
+    body name; `extra` parts (visual-only looks, simbridge.render) add children, nothing else."""
     children: dict[str, list[str]] = {}
-    for part in parts.values():
+    for part in (*parts.values(), *extra):
         for parent, xml in part.children.items():
             children.setdefault(parent, []).extend(xml)
 
@@ -87,12 +88,16 @@ def _render(parts: dict[str, MjcfPart]) -> tuple[str, str]:
                       lambda mo: "\n".join(fill(c, depth + 1) for c in children.get(mo.group(1),
                                                                                      [])), xml)
     body = "\n".join(fill(x, 0) for x in children.get("vehicle", []))
+    world = "\n".join(fill(x, 0) for x in children.get("world", []))
     acts = [a for part in parts.values() for a in part.actuators]
-    return body, "\n".join(acts)
+    return body, world, "\n".join(acts)
 
 
-def build_mjcf(af: Airframe, timestep_s: float = 0.001, gravity: float = G) -> str:
-    """MJCF for `af`: the hub (free body) and every component's bodies, joints and sites."""
+def build_mjcf(af: Airframe, timestep_s: float = 0.001, gravity: float = G, extra=(),
+               scene: str = "") -> str:
+    """MJCF for `af`: the hub (free body) and every component's bodies, joints and sites.
+    `extra` (MjcfParts of visual-only elements, body "world" for the world body) and `scene`
+    (top-level XML: assets, visual) are for renderers; the physics passes neither."""
     parts = mjcf_parts(af, timestep_s)
     moving = [mv for part in parts.values() for mv in part.moving]
     m_hub, com, j = hub_inertial(af, moving)
@@ -102,12 +107,12 @@ def build_mjcf(af: Airframe, timestep_s: float = 0.001, gravity: float = G) -> s
     else:
         inertial = (f'<inertial pos="0 0 0" mass="{af.mass_kg!r}" '
                     f'diaginertia="{_f(af.inertia_kg_m2)}"/>')
-    body, acts = _render(parts)
+    body, world, acts = _render(parts, extra)
     actuators = f"\n  <actuator>\n{acts}\n  </actuator>" if acts else ""
     return f"""<mujoco model="{af.name}">
   <compiler angle="radian"/>
-  <option timestep="{timestep_s!r}" integrator="RK4" gravity="0 0 {gravity!r}" cone="elliptic"/>
-  <worldbody>
+  <option timestep="{timestep_s!r}" integrator="RK4" gravity="0 0 {gravity!r}" cone="elliptic"/>{scene}
+  <worldbody>{world}
     <geom name="ground" type="plane" size="0 0 1" quat="0 1 0 0" contype="0" conaffinity="1"
           condim="3" friction="{GEAR_FRICTION}" solref="{CONTACT_SOLREF}" solimp="{CONTACT_SOLIMP}"
           rgba="0.5 0.6 0.5 1"/>

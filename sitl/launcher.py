@@ -2,7 +2,7 @@
 
 Command-line contract (stable; scripts and tests outside the repository rely on it):
     sitl [--airframe NAME|PATH.yaml] [--speedup S] [--mavlink URL]... [--instance N]
-         [--home LAT,LON,ALT] [--state-dir DIR] [--log-level LEVEL] [--version]
+         [--home LAT,LON,ALT] [--state-dir DIR] [--viewer] [--log-level LEVEL] [--version]
 SIGINT/SIGTERM stop both processes and exit 0; if either dies the other is stopped and sitl
 exits non-zero with a one-line reason.
 """
@@ -64,6 +64,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--fault", action="append", default=[], metavar="SPEC@T",
                     help="scripted sensor fault for simbridge, e.g. gps.mode=lost@30 "
                          "(repeatable; grammar in docs/faults.md)")
+    ap.add_argument("--viewer", action="store_true",
+                    help="MuJoCo's 3-D viewer on the live simulation (needs a display)")
     add_common_arguments(ap)
     return ap
 
@@ -132,6 +134,8 @@ def main(argv=None) -> int:
         sim_cmd += [f"--wind={args.wind}"]       # "=": a negative first component is no flag
     for spec in args.fault:
         sim_cmd += [f"--fault={spec}"]
+    if args.viewer:
+        sim_cmd += ["--viewer"]
     ap_cmd = [py, "-m", "autopilot.cli", "--airframe", args.airframe, "--instance",
               str(args.instance), "--speedup", repr(args.speedup), f"--home={home_s}",
               "--physics", f"127.0.0.1:{port}", "--state-dir", str(state_dir),

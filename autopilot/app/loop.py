@@ -129,6 +129,7 @@ class Autopilot:
         self.params.on_change(self._param_changed)
         from autopilot.logs import open_logs
         self.logs = open_logs(opts.state_dir, meta={"airframe": airframe.name,
+                                                    "airframe_path": airframe.source_path,
                                                     "estimator": self.estimator.name,
                                                     "frame_rate_hz": int(self.params["SCHED_LOOP_RATE"])})
         self.gcs = None

@@ -28,7 +28,7 @@ from autopilot.logs.writer import SafeWriter
 import numpy as np
 
 FORMAT_NAME = "pysitl-flight-log"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2          # 2: servo_angle, servo_cmd, rotor_speed_meas appended
 MAX_CHANNELS = 16
 FLUSH_EVERY_S = 1.0
 SIGMA_RECHECK = 250       # frames between report() calls when it has no sigma
@@ -82,6 +82,13 @@ FIELDS = (
     ("wrench_achieved", "f4", 6, "", "", _WRENCH, "achieved/demanded per wrench axis"),
     ("mode", "u1", 1, "", "", (), "ArduCopter custom_mode number (CopterMode)"),
     ("armed", "?", 1, "", "", (), "motors armed"),
+    # version 2 (appended: the fields above keep their offsets)
+    ("servo_angle", "f4", MAX_CHANNELS, "rad", "", _CH,
+     "measured servo angles in servo order (SensorFrame.servo_angle_rad; NaN padded)"),
+    ("servo_cmd", "f4", MAX_CHANNELS, "rad", "", _CH,
+     "commanded servo angles in servo order (ActuatorCommand.servo_angle_rad; NaN padded)"),
+    ("rotor_speed_meas", "f4", MAX_CHANNELS, "rad/s", "", _CH,
+     "measured rotor speeds (SensorFrame.rotor_speed_rad_s; NaN padded)"),
 )
 
 _STRUCT_CODE = {"f8": "d", "f4": "f", "i4": "i", "u1": "B", "?": "?"}
@@ -238,6 +245,9 @@ class FlightLog(SafeWriter):
         try:
             rs = out.rotor_speed_rad_s
             pw = out.pwm_us
+            sa = frame.servo_angle_rad
+            sc = out.servo_angle_rad
+            rm = frame.rotor_speed_rad_s
             self._pack(
                 self._raw, self._n * RECORD_SIZE,
                 frame.time_s, now, frame.frame_count,
@@ -252,7 +262,9 @@ class FlightLog(SafeWriter):
                 *wrench.force_frd_n, *wrench.torque_frd_nm,
                 *(rs[:MAX_CHANNELS] + _PAD[len(rs):]), *(pw[:MAX_CHANNELS] + _PAD[len(pw):]),
                 *((status.saturated, *status.wrench_achieved) if status is not None
-                  else _NO_STATUS), mode, armed)
+                  else _NO_STATUS), mode, armed,
+                *(sa[:MAX_CHANNELS] + _PAD[len(sa):]), *(sc[:MAX_CHANNELS] + _PAD[len(sc):]),
+                *(rm[:MAX_CHANNELS] + _PAD[len(rm):]))
         except Exception as exc:
             if not self.warnings or "bad record" not in self.warnings[-1]:
                 self._warn(f"flight log: bad record skipped: {exc!r}")

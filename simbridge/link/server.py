@@ -39,8 +39,12 @@ def log(msg: str) -> None:
 
 class PhysicsServer:
     def __init__(self, sim, host: str = "127.0.0.1", port: int = 9002, spin_s: float = 300e-6,
-                 restart_silence_s: float = 1.0, logger=log):
+                 restart_silence_s: float = 1.0, logger=log, on_state=None):
         self.sim, self.spin_s, self.restart_silence_s, self.log = sim, spin_s, restart_silence_s, logger
+        # on_state(state dict): called with each stepped frame's state after its reply is sent
+        # (the live viewer); None costs one test per frame
+        self.on_state = on_state
+        self._state = None
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             self.sock.bind((host, port))
@@ -89,6 +93,8 @@ class PhysicsServer:
                 return None
         state = self.sim.step_frame(pkt.pwm_us, pkt.frame_rate_hz)
         state["frame_count"] = fc
+        if self.on_state is not None:
+            self._state = state
         self.cached = encode_state(state)
         self.last_frame, self.last_rx = fc, now
         self.stats["stepped"] += 1
@@ -166,6 +172,9 @@ class PhysicsServer:
                     sock.sendto(reply, addr)
                 except OSError as exc:
                     self.log(f"send to {addr} failed: {exc}")
+            if self._state is not None:
+                state, self._state = self._state, None
+                self.on_state(state)
 
     def stop(self) -> None:
         """Ask serve_forever to return (within its poll timeout); safe from a signal handler."""

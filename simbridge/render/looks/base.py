@@ -1,0 +1,80 @@
+"""What a look is: a component kind's visual-only share of the render model and its pose hook.
+
+One class per component kind (the kinds of sitl/components, simbridge/components), registered
+with `@look(kind)` in `LOOKS`:
+
+    present(af) -> bool          the kind is on this airframe
+    mjcf(af) -> MjcfPart         visual elements placed in the physics model's named bodies
+                                 ("vehicle", hinge stage bodies, ..., "world"): geoms with no
+                                 contact and no mass, bodies carrying display-only joints (with a
+                                 token inertial); never anything the physics has to know
+    __init__(af, model)          bind to the compiled render model (joint addresses, geom ids)
+    pose(model, data, s)         put its joints (qpos) and colours for one `PoseSample`
+
+The scene (scene.py) poses the free body from the sample, then calls every look's `pose`: a new
+kind (an arm, control surfaces) is one module here reading its fields of the sample, no branch
+elsewhere. A kind whose physics has joints but no look renders with those joints at rest.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import ClassVar, Sequence
+
+from simbridge.components.base import MjcfPart
+
+# visual geoms: no contact, no mass (their bodies carry explicit inertials), group 1
+VISUAL = 'contype="0" conaffinity="0" group="1" density="0"'
+VEHICLE_RGBA = (1.0, 0.45, 0.05, 1.0)      # the hub: the vehicle's colour (tests look for it)
+TOKEN_INERTIAL = '<inertial pos="0 0 0" mass="1e-6" diaginertia="1e-12 1e-12 1e-12"/>'
+
+
+@dataclass
+class PoseSample:
+    """One instant of the vehicle, whatever the source (a log record, the live physics state).
+    Fields a source does not have are empty; looks must accept that."""
+    time_s: float
+    pos_ned_m: Sequence[float]
+    q_ned_frd: Sequence[float]
+    servo_angle_rad: Sequence[float] = ()          # measured, servo order (sitl servo_axes)
+    rotor_speed_rad_s: Sequence[float] = ()        # measured (or commanded), rotor order
+    extra: dict = field(default_factory=dict)      # more named fields (new kinds' own)
+
+
+class Look:
+    kind: ClassVar[str] = ""
+
+    @staticmethod
+    def present(af) -> bool:
+        return True
+
+    @staticmethod
+    def mjcf(af) -> MjcfPart:
+        return MjcfPart()
+
+    def __init__(self, af, model):
+        pass
+
+    def pose(self, model, data, s: PoseSample) -> None:
+        pass
+
+
+LOOKS: dict[str, type[Look]] = {}
+
+
+def look(kind: str):
+    """Register the look of component kind `kind`."""
+    def register(cls):
+        if kind in LOOKS:
+            raise ValueError(f"look for {kind!r} registered twice")
+        cls.kind = kind
+        LOOKS[kind] = cls
+        return cls
+    return register
+
+
+def f3(v) -> str:
+    return " ".join(repr(float(x)) for x in v)
+
+
+def rgba(c) -> str:
+    return " ".join(f"{float(x):g}" for x in c)

@@ -1,0 +1,230 @@
+"""The flight renderer (simbridge/render, `sitl-render`) and the live viewer's hook: headless.
+
+Videos are rendered by the CLI in a subprocess (MuJoCo picks its GL backend at import: the CLI
+chooses EGL without a display) and decoded with imageio, the library that wrote them."""
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from autopilot.logs import read_flight_log
+from tests.unit import render_flights
+
+imageio = pytest.importorskip("imageio.v2")
+pytest.importorskip("imageio_ffmpeg")
+
+W, H = 320, 240
+
+
+def render(log, out, *args) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [os.getcwd(), *filter(None, [os.environ.get("PYTHONPATH")])]))
+    return subprocess.run([sys.executable, "-m", "simbridge.render.cli", str(log), "-o", str(out),
+                           *args], env=env, capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture(scope="module")
+def os4_log(tmp_path_factory):
+    return render_flights.os4_flight(tmp_path_factory.mktemp("os4"))
+
+
+@pytest.fixture(scope="module")
+def biotetra_log(tmp_path_factory):
+    return render_flights.biotetra_turn(tmp_path_factory.mktemp("biotetra"))
+
+
+def decode(path) -> list[np.ndarray]:
+    """Every frame, decoded by imageio (its ffmpeg reader has no length: no list())."""
+    with imageio.get_reader(path) as r:
+        return [f for f in r]
+
+
+def _hub_pixels(img: np.ndarray) -> np.ndarray:
+    """Mask of the hub's orange (VEHICLE_RGBA, shaded)."""
+    r, g, b = (img[..., k].astype(int) for k in range(3))
+    return (r > 120) & (r > g + 50) & (g > b + 20) & (b < 90)
+
+
+def test_os4_video_plays_with_the_vehicle_in_view(os4_log, tmp_path):
+    """3 s of an OS4 flight moving to a new point: the MP4 decodes, 30 fps x 3 s = 90 frames,
+    every frame differs from the one before (the vehicle moves, the chase camera with it), and
+    the hub's orange is at the frame centre in every frame."""
+    _, rec = read_flight_log(os4_log)
+    t = rec["time_s"]
+    window = (t >= 5.5) & (t <= 8.5)
+    speed = np.linalg.norm(rec["true_vel"][window], axis=1)
+    assert speed.min() > 0.5, "the test flight must move in the rendered window"
+    out = tmp_path / "os4.mp4"
+    p = render(os4_log, out, "--start", "5.5", "--end", "8.5", "--size", f"{W}x{H}")
+    assert p.returncode == 0, p.stderr
+    assert "wrote" in p.stderr and "fps" in p.stderr
+    frames = decode(out)
+    assert len(frames) == 90
+    assert frames[0].shape == (H, W, 3)
+    diffs = [np.abs(a.astype(int) - b.astype(int)).mean() for a, b in zip(frames, frames[1:])]
+    assert min(diffs) > 0.05, min(diffs)
+    cy, cx, r = H // 2, W // 2, H // 10
+    for k, f in enumerate(frames):
+        centre = _hub_pixels(f[cy - r:cy + r, cx - r:cx + r])
+        assert centre.sum() >= 20, f"frame {k}: vehicle not at the centre ({centre.sum()} px)"
+    # and not everywhere: the hub is a small part of the picture
+    assert _hub_pixels(frames[45]).mean() < 0.1
+
+
+def test_gif_side_by_side_and_cameras(os4_log, tmp_path):
+    """GIF output, the side-by-side layout and the other cameras produce what they say."""
+    out = tmp_path / "os4.gif"
+    p = render(os4_log, out, "--start", "6", "--end", "6.5", "--size", "160x120", "--fps", "10",
+               "--side-by-side", "--camera", "top", "-q")
+    assert p.returncode == 0, p.stderr
+    frames = decode(out)
+    assert len(frames) == 5 and frames[0].shape[:2] == (120, 160)
+    left, right = frames[2][:, :80], frames[2][:, 80:]
+    assert _hub_pixels(left).sum() > 0 and _hub_pixels(right).sum() > 0
+    p = render(os4_log, tmp_path / "fixed.mp4", "--start", "6", "--end", "6.5", "--size",
+               "160x120", "--camera", "fixed", "-q")
+    assert p.returncode == 0, p.stderr
+
+
+def test_cli_refuses_bad_input(os4_log, tmp_path):
+    assert render(tmp_path / "none.flight", tmp_path / "x.mp4").returncode == 2
+    assert render(os4_log, tmp_path / "x.avi").returncode == 2
+    assert render(os4_log, tmp_path / "x.mp4", "--start", "100").returncode == 2
+    assert render(os4_log, tmp_path / "x.mp4", "--size", "321x240").returncode == 2
+
+
+def test_biotetra_turn_poses_follow_the_logged_servo_angles(biotetra_log):
+    """The posed render model's hinge joints equal the log's measured servo angles at every
+    sampled video frame, and each propeller's axis is the airframe's rotor axis turned by its
+    hinge at those angles and by the body attitude (sitl Hinge.rotation), through the 360 deg
+    turn (the servos of modules 2 and 4 go round once)."""
+    import mujoco
+    from simbridge.render.scene import Poser, build_render_model
+    from simbridge.render.track import Track
+    from simbridge.render.video import iter_poses
+    from sitl.components import hinge_angles, servo_axes
+    from sitl.geometry import quat_to_rot
+
+    tr = Track(biotetra_log)
+    af = tr.af
+    model = build_render_model(af)
+    poser = Poser(af, model)
+    refs = servo_axes(af.hinges)
+    names = [f"{af.hinges[r.hinge].name}_{r.axis.name}" for r in refs]
+    adr = [model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)]
+           for n in names]
+    plan = tr.plan(render_flights.TURN_START_S, None, fps=5.0)
+    checked, seen = 0, []
+    for k, i, data in iter_poses(tr, plan, poser):
+        logged = tr.rec["servo_angle"][i][:len(refs)]
+        assert np.all(np.isfinite(logged))
+        assert [data.qpos[a] for a in adr] == [float(x) for x in logged], f"frame {k}"
+        seen.append(np.asarray(logged, float))
+        rot = np.array(quat_to_rot(*tr.rec["true_q"][i])).reshape(3, 3)
+        per_hinge = hinge_angles(af.hinges, logged)
+        for n, rt in enumerate(af.rotors):
+            h = af.hinge(rt.mount)
+            expect = rot @ h.rotation(per_hinge[af.hinges.index(h)]) @ np.asarray(rt.axis_frd)
+            bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"look_prop{n}")
+            axis = data.xmat[bid].reshape(3, 3)[:, 2]
+            assert np.allclose(axis, expect, atol=1e-6), (k, n, axis, expect)
+        checked += 1
+    assert checked == plan.n_frames >= 40
+    seen = np.array(seen)
+    travel = np.degrees(seen.max(axis=0) - seen.min(axis=0))
+    assert travel.max() > 340, travel          # a servo went (nearly) all the way round
+
+
+def test_log_has_the_actuator_truth(biotetra_log):
+    h, rec = read_flight_log(biotetra_log)
+    assert h["version"] == 2
+    assert {"servo_angle", "servo_cmd", "rotor_speed_meas"} <= set(rec.dtype.names)
+    assert np.all(np.isfinite(rec["servo_angle"][:, :8])) and np.all(np.isnan(rec["servo_angle"][:, 8:]))
+    flying = rec["armed"] & (rec["time_s"] > 3.0)
+    assert np.all(rec["rotor_speed_meas"][flying, :4] > 100.0)
+    assert h["meta"]["airframe"] == "biotetra"
+
+
+def test_viewer_hook_leaves_the_simulation_alone():
+    """A frame observer (the live viewer) sees every stepped state after the reply, and the
+    simulation it watches steps exactly as without it."""
+    from sitl.airframe import load_airframe
+    from simbridge.render.viewer import LiveViewer
+    from simbridge.simulator import Simulator
+
+    class FakeHandle:
+        def __init__(self):
+            self.synced = 0
+
+        def is_running(self):
+            return True
+
+        def lock(self):
+            import contextlib
+            return contextlib.nullcontext()
+
+        def sync(self):
+            self.synced += 1
+
+        def close(self):
+            pass
+
+    af = load_airframe("biotetra")
+    pwm = [1600.0] * 4 + [1500.0] * 4 + [0.0] * 8
+    a, b = Simulator(af), Simulator(af)
+    clock = iter(np.arange(0, 100, 0.01))
+    viewer = LiveViewer(af, launch=lambda m, d: FakeHandle(), clock=lambda: next(clock))
+    for _ in range(200):
+        sa = a.step_frame(pwm, 250)
+        sb = b.step_frame(pwm, 250)
+        viewer.after_frame(sb)
+    assert sa == sb
+    assert viewer.handle.synced >= 100
+    q = viewer.poser.data.qpos
+    assert np.allclose(q[:3], sb["position"]) and np.allclose(q[3:7], sb["quaternion"])
+
+
+def test_viewer_without_a_display_says_so(monkeypatch):
+    from sitl.airframe import load_airframe
+    from simbridge.render.viewer import open_viewer
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    said = []
+    assert open_viewer(load_airframe("os4"), said.append) is None
+    assert len(said) == 1 and "no display" in said[0]
+
+
+def test_server_calls_the_observer_after_the_reply():
+    from sitl.airframe import load_airframe
+    from simbridge.link.server import PhysicsServer
+    from simbridge.simulator import Simulator
+    from sitl.jsonlink import pack_servo
+    import socket
+    import threading
+
+    seen = []
+    srv = PhysicsServer(Simulator(load_airframe("os4")), "127.0.0.1", 0, on_state=seen.append,
+                        logger=lambda s: None)
+    th = threading.Thread(target=srv.serve_forever, kwargs={"poll_timeout_s": 0.05}, daemon=True)
+    th.start()
+    c = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    c.settimeout(2.0)
+    try:
+        for fc in range(1, 4):
+            c.sendto(pack_servo(250, fc, [1000.0] * 16), srv.address)
+            c.recvfrom(65536)
+        deadline = __import__("time").time() + 2
+        while len(seen) < 3 and __import__("time").time() < deadline:
+            pass
+    finally:
+        srv.stop()
+        th.join(2)
+        srv.close()
+        c.close()
+    assert [s["frame_count"] for s in seen] == [1, 2, 3]
+    assert all(math.isfinite(s["timestamp"]) for s in seen)
