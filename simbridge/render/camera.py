@@ -18,7 +18,7 @@ CAMERAS = ("chase", "fixed", "top")
 CHASE_TAU_S = 1.5
 CHASE_MIN_SPEED_M_S = 1.0
 CHASE_ELEVATION_RAD = math.radians(22.0)
-CHASE_ARMS = 9.0
+CHASE_ARMS = 7.0
 MIN_DISTANCE_M = 1.2
 UP = np.array([0.0, 0.0, -1.0])
 

@@ -8,7 +8,6 @@ A log path may also be a state directory or its logs/ folder: its last log (LAST
 from __future__ import annotations
 
 import argparse
-import os
 import subprocess
 import sys
 from pathlib import Path

@@ -8,12 +8,14 @@ viewer does (dragging, pausing, its own physics keys) can change the simulation.
 `after_frame` after the frame's reply is sent, at most MAX_RATE_HZ times per wall second."""
 from __future__ import annotations
 
+import threading
 import time
 
 from simbridge.render import gl
 from simbridge.render.looks import PoseSample
 
 MAX_RATE_HZ = 60.0
+CLOSE_WAIT_S = 2.0
 
 
 def sample_from_state(state: dict) -> PoseSample:
@@ -31,7 +33,9 @@ class LiveViewer:
         if launch is None:
             import mujoco.viewer
             launch = mujoco.viewer.launch_passive
+        before = set(threading.enumerate())
         self.handle = launch(model, self.poser.data)
+        self._threads = [t for t in threading.enumerate() if t not in before]   # its UI thread
         self.clock, self.period, self.next = clock, 1.0 / max_rate_hz, 0.0
         self.synced = 0
 
@@ -58,6 +62,8 @@ class LiveViewer:
         if h is not None:
             try:
                 h.close()
+                for t in self._threads:      # it must let go of GL and X before we exit
+                    t.join(CLOSE_WAIT_S)
             except Exception:
                 pass
 

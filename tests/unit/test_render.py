@@ -228,3 +228,23 @@ def test_server_calls_the_observer_after_the_reply():
         c.close()
     assert [s["frame_count"] for s in seen] == [1, 2, 3]
     assert all(math.isfinite(s["timestamp"]) for s in seen)
+
+
+def test_scripts_find_their_run_in_the_state_dir(os4_log):
+    """--video: the run between two wall times is found under the state dir's parent by the
+    vehicle's system id, and its span of the log is those wall times' sim times."""
+    from gcs_scripts.video import find_run
+    _, rec = read_flight_log(os4_log)
+    state = os4_log.parent.parent                # <tmp>/os4N: the state dir itself
+    wall = rec["wall_time_s"]
+    w0, w1 = float(wall[400]), float(wall[1500])
+    found = find_run(state, 1, w0, w1)
+    assert found is not None and found[0] == os4_log
+    t0, t1 = found[1], found[2]
+    assert t0 == pytest.approx(float(rec["time_s"][int((wall < w0).sum())]))
+    assert t1 == pytest.approx(float(rec["time_s"][int((wall <= w1).sum()) - 1]))
+    parent = state.parent / "sitl-state"
+    parent.mkdir()
+    (parent / "os4-0").symlink_to(state, target_is_directory=True)
+    assert find_run(parent, 1, w0, w1)[0].resolve() == os4_log.resolve()
+    assert find_run(parent, 1, float(wall[-1]) + 100.0, float(wall[-1]) + 200.0) is None
