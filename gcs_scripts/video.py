@@ -36,7 +36,7 @@ def _log_dirs(state_dir: Path, sysid: int | None) -> list[Path]:
 def _wall_span(path: Path):
     """(header, wall times, sim times) of a .flight, or None if unreadable."""
     try:
-        from autopilot.logs import read_flight_log
+        from autopilot.logs.flight_log import read_flight_log
         h, rec = read_flight_log(path)
     except (OSError, ValueError):
         return None

@@ -20,6 +20,7 @@ CHASE_MIN_SPEED_M_S = 1.0
 CHASE_ELEVATION_RAD = math.radians(22.0)
 CHASE_ARMS = 7.0
 MIN_DISTANCE_M = 1.2
+TOP_HEIGHT = 1.6                # top camera height, in chase distances
 UP = np.array([0.0, 0.0, -1.0])
 
 
@@ -43,7 +44,7 @@ class Camera:
         """(eye, target, up) at time t for the vehicle at pos with velocity vel (NED)."""
         pos = np.asarray(pos, float)
         if self.kind == "top":
-            return pos + np.array([0.0, 0.0, -3.0 * self.dist]), pos, np.array([1.0, 0.0, 0.0])
+            return pos + np.array([0.0, 0.0, -TOP_HEIGHT * self.dist]), pos, np.array([1.0, 0.0, 0.0])
         if self.kind == "fixed":
             return self.fixed_eye, pos, UP
         dt = 0.0 if self.last_t is None else max(0.0, t - self.last_t)

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from simbridge.render import gl
+from sitl.cli_common import package_version
 
 PROG = "sitl-render"
 
@@ -61,6 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quality", choices=("fast", "good"), default="fast",
                    help="fast (default): no shadows, no anti-aliasing; good: both, ~3x slower")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--version", action="version", version=f"{PROG} (pysitl) {package_version()}")
     return p
 
 

@@ -65,7 +65,7 @@ def font(size: int):
 def draw_text(img: np.ndarray, lines: list[str], corner: str = "tl") -> np.ndarray:
     """Lines of text in a translucent box in a corner of an RGB image (returns a new array)."""
     h, w = img.shape[:2]
-    size = max(10, h // 30)
+    size = max(8, h // 32)
     fnt = font(size)
     im = Image.fromarray(img)
     layer = Image.new("RGBA", im.size, (0, 0, 0, 0))

@@ -198,7 +198,7 @@ def render_log(log_path, out_path, opts: RenderOptions = RenderOptions()) -> Ren
                 else:
                     e = float(np.linalg.norm(np.asarray(r["est_pos"], float) -
                                              np.asarray(r["true_pos"], float)))
-                    img = draw_text(img, [f"estimate - truth: {e:.2f} m, "
+                    img = draw_text(img, [f"error {e:.2f} m",
                                           f"{_quat_angle_deg(r['est_q'], r['true_q']):.1f} deg"])
                     img = draw_text(img, ["estimate"], "bl")
                 imgs.append(img)

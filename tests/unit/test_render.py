@@ -79,12 +79,12 @@ def test_os4_video_plays_with_the_vehicle_in_view(os4_log, tmp_path):
 def test_gif_side_by_side_and_cameras(os4_log, tmp_path):
     """GIF output, the side-by-side layout and the other cameras produce what they say."""
     out = tmp_path / "os4.gif"
-    p = render(os4_log, out, "--start", "6", "--end", "6.5", "--size", "160x120", "--fps", "10",
+    p = render(os4_log, out, "--start", "6", "--end", "6.5", "--size", "320x240", "--fps", "10",
                "--side-by-side", "--camera", "top", "-q")
     assert p.returncode == 0, p.stderr
     frames = decode(out)
-    assert len(frames) == 5 and frames[0].shape[:2] == (120, 160)
-    left, right = frames[2][:, :80], frames[2][:, 80:]
+    assert len(frames) == 5 and frames[0].shape[:2] == (240, 320)
+    left, right = frames[2][:, :160], frames[2][:, 160:]
     assert _hub_pixels(left).sum() > 0 and _hub_pixels(right).sum() > 0
     p = render(os4_log, tmp_path / "fixed.mp4", "--start", "6", "--end", "6.5", "--size",
                "160x120", "--camera", "fixed", "-q")
