@@ -170,6 +170,8 @@ def render_log(log_path, out_path, opts: RenderOptions = RenderOptions()) -> Ren
     n = plan.n_frames
     say(f"sitl-render: {track.path.name} ({af.name}) {plan.t0:.2f}..{plan.t1:.2f} s x{plan.speed:g}"
         f" -> {out_path} ({n} frames {w}x{h} at {plan.fps:g} fps, {opts.camera} camera)")
+    if posers[0].unposed:
+        say(f"sitl-render: no look for {', '.join(posers[0].unposed)} yet: drawn at rest")
     t_start = time.perf_counter()
     last_note = t_start
     try:
