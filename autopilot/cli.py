@@ -40,8 +40,35 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--profile-out", default=None, help="write per-stage timing JSON here at exit")
     ap.add_argument("--physics-timeout", type=float, default=None,
                     help="exit non-zero if the physics does not answer for this many wall seconds")
+    ap.add_argument("--ready-fd", type=int, default=None, help=argparse.SUPPRESS)  # sitl's
     add_common_arguments(ap)
     return ap
+
+
+def _ready_writer(fd: int | None):
+    """Tell the launcher (a pipe's write end) that the first physics frame was handled."""
+    if fd is None:
+        return None
+
+    def ready():
+        try:
+            os.write(fd, b"1")
+            os.close(fd)
+        except OSError:
+            pass
+    return ready
+
+
+def _without_ready_fd(argv: list[str]) -> list[str]:
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a == "--ready-fd":
+            skip = True
+        elif not a.startswith("--ready-fd="):
+            out.append(a)
+    return out
 
 
 def main(argv=None) -> int:
@@ -73,7 +100,7 @@ def main(argv=None) -> int:
         sysid=args.sysid or sysid_for(args.instance), state_dir=state_dir,
         exit_after_s=args.exit_after,
         profile_out=Path(args.profile_out) if args.profile_out else None,
-        physics_timeout_s=args.physics_timeout)
+        physics_timeout_s=args.physics_timeout, on_ready=_ready_writer(args.ready_fd))
     try:
         ap = Autopilot(airframe, home, opts)
     except (OSError, ValueError) as exc:
@@ -87,7 +114,7 @@ def main(argv=None) -> int:
         log.info("rebooting")
         logging.shutdown()
         os.execv(sys.executable, [sys.executable, "-m", "autopilot.cli",
-                                  *(argv if argv is not None else sys.argv[1:])])
+                                  *_without_ready_fd(argv if argv is not None else sys.argv[1:])])
     return code
 
 

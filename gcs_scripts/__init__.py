@@ -8,13 +8,25 @@ import argparse
 from importlib.metadata import PackageNotFoundError, version
 
 
-def script_parser(description: str) -> argparse.ArgumentParser:
-    """The argument parser every script starts from: its description and `--version` (the
-    installed pysitl's version)."""
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Every option's help ends with its default, unless there is none to show (None, a flag)."""
+
+    def _get_help_string(self, action):
+        if action.default is None or action.default is False:
+            return action.help
+        return super()._get_help_string(action)
+
+
+def script_parser(doc: str) -> argparse.ArgumentParser:
+    """The argument parser every script starts from: its description (the first paragraph of
+    the module docstring `doc`, whole sentences), `--version` (the installed pysitl's version),
+    and `--help` showing every option's default."""
     try:
         ver = version("pysitl")
     except PackageNotFoundError:
         ver = "unknown"
-    ap = argparse.ArgumentParser(description=description)
+    description = " ".join(doc.strip().split("\n\n")[0].split())
+    ap = argparse.ArgumentParser(description=description,
+                                 formatter_class=HelpFormatter)
     ap.add_argument("--version", action="version", version=f"%(prog)s (pysitl) {ver}")
     return ap

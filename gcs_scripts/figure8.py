@@ -3,6 +3,8 @@
 
     sitl --airframe biotetra_ideal &                 # the seed's ideal actuators
     python gcs_scripts/figure8.py --estimator truth --plot figure8.png
+    sitl --airframe biotetra_rtk &                   # real actuators, EKF on 1 cm GNSS
+    python gcs_scripts/figure8.py
 
 Eq. (29) in the seed's z-up frame: x = 0.5 sin(0.135 t), y = 0.7 sin(0.27 t), z = 1 m, level
 (omega_d = 0), from the initial state of eq. (30) (at the origin, level: on the ground at home).
@@ -35,11 +37,14 @@ def eight(t: float):
 
 
 def main(argv=None) -> int:
-    ap = script_parser(__doc__.split("\n")[0])
+    ap = script_parser(__doc__)
     add_common_args(ap)
-    ap.add_argument("--periods", type=float, default=1.0)
+    ap.add_argument("--periods", type=float, default=1.0,
+                    help="periods of the 8 to fly (one is 46.5 s)")
     ap.add_argument("--skip", type=float, default=10.0, help="initial transient excluded, s")
-    ap.add_argument("--max-error", type=float, default=0.02, help="pass limit on the max, m")
+    ap.add_argument("--max-error", type=float, default=None,
+                    help="pass limit on the max, m (default: 0.02 with the truth estimator or "
+                         "RTK-class GNSS; 0.5 x EKF_GPS_P_NOISE with a coarser GPS)")
     args = ap.parse_args(argv)
     v = connect(args, "figure8")
     if v is None:
@@ -47,6 +52,7 @@ def main(argv=None) -> int:
     rec = []                       # (t, pos, desired)
     try:
         home, start = omni.start(v, args.estimator, Z)
+        args.max_error = omni.pass_limit(v, args.max_error, 0.02, 0.5, "the max error")
         omni.hold(v, 3.0, start)
         t0 = v.t_sim
         duration = args.periods * 2 * math.pi / WX

@@ -25,9 +25,10 @@ Fail = ClientError
 
 
 def main(argv=None) -> int:
-    ap = script_parser(__doc__.split("\n")[0])
+    ap = script_parser(__doc__)
     ap.add_argument("plan", help=".plan (QGroundControl) or QGC WPL 110 file")
-    ap.add_argument("--connect", default="udpin:127.0.0.1:14550")
+    ap.add_argument("--connect", default="udpin:127.0.0.1:14550",
+                    help="pymavlink URL to listen on (sitl sends to 127.0.0.1:14550)")
     ap.add_argument("--no-fly", action="store_true", help="upload and verify only")
     ap.add_argument("--timeout", type=float, default=600.0, help="simulated seconds to finish")
     args = ap.parse_args(argv)

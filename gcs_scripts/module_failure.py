@@ -2,7 +2,7 @@
 """Seed 000's claim and future work: one rotor module fails in hover; the allocation
 redistributes over the other three, the vehicle keeps station and lands. Over MAVLink only.
 
-    sitl --airframe biotetra &
+    sitl --airframe biotetra_rtk &          # or biotetra (0.3 m GPS): both pass
     python gcs_scripts/module_failure.py --module 2 --plot module_failure.png
 
 Steps: SIM_FAULT_ENABLE = 1 (MAV_CMD_INJECT_FAILURE is refused otherwise), GUIDED, arm, take off
@@ -22,13 +22,16 @@ from gcs_scripts.omni_link import MAV, Fail, add_common_args, connect, plt_or_no
 
 
 def main(argv=None) -> int:
-    ap = script_parser(__doc__.split("\n")[0])
+    ap = script_parser(__doc__)
     add_common_args(ap)
-    ap.add_argument("--module", type=int, default=1, choices=(1, 2, 3, 4))
-    ap.add_argument("--alt", type=float, default=2.0)
-    ap.add_argument("--before", type=float, default=5.0)
-    ap.add_argument("--after", type=float, default=10.0)
-    ap.add_argument("--max-error", type=float, default=0.3)
+    ap.add_argument("--module", type=int, default=1, choices=(1, 2, 3, 4),
+                    help="the module whose motor fails")
+    ap.add_argument("--alt", type=float, default=2.0, help="hover height above home, m")
+    ap.add_argument("--before", type=float, default=5.0, help="hover before the failure, s")
+    ap.add_argument("--after", type=float, default=10.0,
+                    help="station keeping after the failure, s (then LAND)")
+    ap.add_argument("--max-error", type=float, default=0.3,
+                    help="pass limit on the deviation from the hover point after the failure, m")
     args = ap.parse_args(argv)
     v = connect(args, "module_failure")
     if v is None:

@@ -41,6 +41,30 @@ def start(v: Vehicle, estimator: str, alt: float, extra_params: dict | None = No
     return home, target
 
 
+def pass_limit(v: Vehicle, asked: float | None, base: float, per_gps_sigma: float,
+               what: str) -> float:
+    """The pass limit of an experiment: `asked` if given; else `base` with the truth estimator,
+    else max(base, per_gps_sigma x EKF_GPS_P_NOISE): with a GNSS-aided estimator the vehicle
+    tracks its estimate, whose noise is the GPS's (the airframe tells the EKF its receiver's
+    1-sigma in EKF_GPS_P_NOISE: 0.3 m on biotetra, 0.01 m on biotetra_rtk). Says which applies."""
+    if asked is not None:
+        return asked
+    kind = int(v.read_param("AHRS_EKF_TYPE"))
+    name = {code: n for n, code in ESTIMATORS.items()}.get(kind, f"AHRS_EKF_TYPE {kind}")
+    if kind == ESTIMATORS["truth"]:
+        print(f"  pass limit on {what}: {base:g} m (estimator: truth)")
+        return base
+    sigma = v.read_param("EKF_GPS_P_NOISE")
+    limit = max(base, per_gps_sigma * sigma)
+    if limit > base:
+        print(f"  pass limit on {what}: {limit:g} m = {per_gps_sigma:g} x the GPS noise "
+              f"{sigma:g} m (estimator: {name}, EKF_GPS_P_NOISE); the {base:g} m limit needs "
+              f"RTK-class GNSS (sitl --airframe biotetra_rtk) or --estimator truth")
+    else:
+        print(f"  pass limit on {what}: {limit:g} m (estimator: {name}, GPS noise {sigma:g} m)")
+    return limit
+
+
 def hold(v: Vehicle, seconds: float, pos) -> None:
     """Stream a position target `pos` for `seconds` of simulated time."""
     elapsed = v.clock.stopwatch()
@@ -59,10 +83,11 @@ def on_position(callback):
 
 def add_common_args(ap) -> None:
     """--connect, --estimator, --plot, --wall-timeout: what every experiment script takes."""
-    ap.add_argument("--connect", default="udpin:127.0.0.1:14550", help="pymavlink URL")
+    ap.add_argument("--connect", default="udpin:127.0.0.1:14550",
+                    help="pymavlink URL to listen on (sitl sends to 127.0.0.1:14550)")
     ap.add_argument("--estimator", choices=("vehicle", *ESTIMATORS), default="vehicle",
-                    help="set AHRS_EKF_TYPE before arming (default: leave it)")
-    ap.add_argument("--plot", default=None, metavar="PNG", help="save the figure")
+                    help="set AHRS_EKF_TYPE before arming ('vehicle': leave the airframe's)")
+    ap.add_argument("--plot", default=None, metavar="PNG", help="save the figure to this file")
     ap.add_argument("--wall-timeout", type=float, default=60.0, help="dead-link timeout, s")
 
 
@@ -97,4 +122,5 @@ def save_figure(fig, path, title: str) -> None:
 
 
 __all__ = ["ESTIMATORS", "Fail", "MAV", "add_common_args", "connect", "hold", "on_position",
+           "pass_limit",
            "plt_or_none", "quat_angle", "quat_mul", "save_figure", "start"]

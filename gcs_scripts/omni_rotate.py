@@ -2,7 +2,7 @@
 """Seed 000 Sec. V-A (Fig. 5-6): a full 360 deg turn about the body Y axis while holding
 position, in one continuous target path (the seed needed six sub-targets), over MAVLink only.
 
-    sitl --airframe biotetra &
+    sitl --airframe biotetra_rtk &          # EKF on 1 cm GNSS; biotetra: 0.3 m GPS
     python gcs_scripts/omni_rotate.py --plot omni_rotate.png
 
 Steps: GUIDED, arm, take off to --alt, then stream a fixed position target and an attitude
@@ -29,11 +29,13 @@ def profile(s: float, duration: float) -> tuple[float, float]:
 
 
 def main(argv=None) -> int:
-    ap = script_parser(__doc__.split("\n")[0])
+    ap = script_parser(__doc__)
     add_common_args(ap)
-    ap.add_argument("--alt", type=float, default=1.5)
+    ap.add_argument("--alt", type=float, default=1.5, help="hover height above home, m")
     ap.add_argument("--duration", type=float, default=20.0, help="time for the full turn, s")
-    ap.add_argument("--max-pos-error", type=float, default=0.05)
+    ap.add_argument("--max-pos-error", type=float, default=None,
+                    help="pass limit on the position deviation, m (default: 0.05 with the truth "
+                         "estimator or RTK-class GNSS; 0.4 x EKF_GPS_P_NOISE with a coarser GPS)")
     args = ap.parse_args(argv)
     v = connect(args, "omni_rotate")
     if v is None:
@@ -41,6 +43,8 @@ def main(argv=None) -> int:
     rec = []                      # (s, pos, q_target)
     try:
         home, hold = omni.start(v, args.estimator, args.alt)
+        args.max_pos_error = omni.pass_limit(v, args.max_pos_error, 0.05, 0.4,
+                                             "the position deviation")
         omni.hold(v, 3.0, hold)
         q0 = v.attitude_q()
         yaw = math.atan2(2 * (q0[0] * q0[3] + q0[1] * q0[2]), 1 - 2 * (q0[2] ** 2 + q0[3] ** 2))

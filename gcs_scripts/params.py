@@ -1,8 +1,11 @@
 #!/usr/bin/env python3
 """Parameters over MAVLink (pymavlink): get, set, export, import.
 
-    python gcs_scripts/params.py --connect udpin:127.0.0.1:14550 get WPNAV_SPEED
+    python gcs_scripts/params.py --connect udpin:127.0.0.1:14550 get WPNAV_SPEED RTL_ALT
     python gcs_scripts/params.py set WPNAV_SPEED 750          # prints the PARAM_VALUE answer
+
+`get` and `set` print each answer alike: `WPNAV_SPEED = 750 (REAL32, index 211/433)` (the
+MAV_PARAM_TYPE by name).
     python gcs_scripts/params.py export saved.parm            # MAVProxy format (default)
     python gcs_scripts/params.py export saved.params --format qgc
     python gcs_scripts/params.py import saved.params          # either format, detected
@@ -19,25 +22,39 @@ import sys
 import time
 
 from autopilot.params import files
-from gcs_scripts import script_parser
-from gcs_scripts.client import NoHeartbeat, Vehicle, param_name
+from gcs_scripts import HelpFormatter, script_parser
+from gcs_scripts.client import M, NoHeartbeat, Vehicle, param_name
+
+
+def type_name(ptype: int) -> str:
+    """MAV_PARAM_TYPE number -> its name without the prefix (9 -> 'REAL32')."""
+    e = M.enums["MAV_PARAM_TYPE"].get(ptype)
+    return e.name.removeprefix("MAV_PARAM_TYPE_") if e is not None else f"type {ptype}"
+
+
+def describe(name: str, m) -> str:
+    """One PARAM_VALUE as get and set print it: NAME = VALUE (TYPE, index I/N)."""
+    return (f"{name} = {m.param_value:g} ({type_name(m.param_type)}, index {m.param_index}"
+            f"/{m.param_count})")
 
 
 def cmd_get(pc: Vehicle, a) -> int:
-    m = pc.get_param(a.name)
-    if m is None:
-        print(f"{a.name}: unknown or no answer", file=sys.stderr)
-        return 1
-    print(f"{a.name} = {m.param_value:g} (type {m.param_type}, index {m.param_index}"
-          f"/{m.param_count})")
-    return 0
+    code = 0
+    for name in a.names:
+        m = pc.get_param(name)
+        if m is None:
+            print(f"{name}: unknown or no answer", file=sys.stderr)
+            code = 1
+            continue
+        print(describe(name, m))
+    return code
 
 
 def cmd_set(pc: Vehicle, a) -> int:
     r = pc.param_set(a.name, a.value)
     ok, pv, reasons = r.accepted, r.value, r.reasons
     if pv is not None:
-        print(f"PARAM_VALUE {a.name} = {pv.param_value:g} (type {pv.param_type})")
+        print(describe(a.name, pv))
     for r in reasons:
         print(f"STATUSTEXT: {r}")
     if not ok:
@@ -79,20 +96,25 @@ def cmd_import(pc: Vehicle, a) -> int:
 
 
 def main(argv=None) -> int:
-    ap = script_parser(__doc__.split("\n\n")[0])
+    ap = script_parser(__doc__)
     ap.add_argument("--connect", default="udpin:127.0.0.1:14550", help="pymavlink URL")
     ap.add_argument("--timeout", type=float, default=10.0, help="wall-clock timeout, s")
-    sub = ap.add_subparsers(dest="cmd", required=True)
-    g = sub.add_parser("get")
-    g.add_argument("name")
-    s = sub.add_parser("set")
-    s.add_argument("name")
-    s.add_argument("value", type=float)
-    e = sub.add_parser("export")
-    e.add_argument("file")
-    e.add_argument("--format", choices=("mavproxy", "qgc"), default="mavproxy")
-    i = sub.add_parser("import")
-    i.add_argument("file")
+    sub = ap.add_subparsers(dest="cmd", required=True, metavar="get|set|export|import",
+                            help="what to do (`params.py CMD --help` for its arguments)")
+    fmt = HelpFormatter
+    g = sub.add_parser("get", help="read one or more parameters", formatter_class=fmt)
+    g.add_argument("names", nargs="+", metavar="NAME", help="parameter name(s)")
+    s = sub.add_parser("set", help="set a parameter, print the vehicle's answer",
+                       formatter_class=fmt)
+    s.add_argument("name", help="parameter name")
+    s.add_argument("value", type=float, help="new value (the vehicle casts it to its type)")
+    e = sub.add_parser("export", help="download all parameters to a file", formatter_class=fmt)
+    e.add_argument("file", help="output file")
+    e.add_argument("--format", choices=("mavproxy", "qgc"), default="mavproxy",
+                   help="MAVProxy .parm or QGroundControl .params")
+    i = sub.add_parser("import", help="set every parameter of a file (either format)",
+                       formatter_class=fmt)
+    i.add_argument("file", help="a .parm or .params file")
     a = ap.parse_args(argv)
     try:
         pc = Vehicle(a.connect)

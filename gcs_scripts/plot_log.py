@@ -35,8 +35,8 @@ def shade(ax, t, mask, color, label=None):
 
 
 def main(argv=None) -> int:
-    ap = script_parser(__doc__.split("\n")[0])
-    ap.add_argument("log", type=Path)
+    ap = script_parser(__doc__)
+    ap.add_argument("log", type=Path, help="a .flight log (<state dir>/logs/NNN.flight)")
     ap.add_argument("--out", type=Path, default=None, help="output directory")
     ap.add_argument("--csv", action="store_true", help="also export the records as CSV")
     a = ap.parse_args(argv)

@@ -52,7 +52,7 @@ def save_plot(path, track, target) -> None:
 
 
 def main(argv=None) -> int:
-    ap = script_parser(__doc__.split("\n")[0])
+    ap = script_parser(__doc__)
     ap.add_argument("--connect", default="udpin:127.0.0.1:14550", help="pymavlink URL")
     ap.add_argument("--alt", type=float, default=10.0, help="take-off altitude above home, m")
     ap.add_argument("--hold", type=float, default=10.0, help="hover time, simulated s")

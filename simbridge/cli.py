@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import logging
 import signal
 import sys
@@ -109,7 +110,9 @@ def main(argv=None) -> int:
     try:
         server = PhysicsServer(sim, a.host, port)
     except OSError as exc:
-        _log.error("error: cannot bind udp %s:%s: %s", a.host, port, exc)
+        hint = ": another sitl is running here? use --instance N" \
+            if exc.errno == errno.EADDRINUSE else ""
+        _log.error("error: cannot bind udp %s:%s: %s%s", a.host, port, exc, hint)
         return 1
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: server.stop())

@@ -11,8 +11,10 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import select
 import shlex
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -21,7 +23,8 @@ from pathlib import Path
 from sitl.airframe import AirframeError, available_airframes, load_airframe
 from sitl.cli_common import add_common_arguments, setup_logging
 from sitl.geo import DEFAULT_HOME, parse_home
-from sitl.ports import default_mavlink_urls, physics_port, sysid_for
+from sitl.ports import (MAX_INSTANCE, default_mavlink_urls, free_instance, physics_port,
+                        port_free, sysid_for)
 
 log = logging.getLogger(__name__)
 
@@ -53,8 +56,10 @@ def build_parser() -> argparse.ArgumentParser:
                          "S paces to S times real time")
     ap.add_argument("--mavlink", action="append", default=None, metavar="URL",
                     help="ground-station link (repeatable), see below")
-    ap.add_argument("--instance", type=int, default=0,
-                    help="instance N: system id 1+N, physics port 9002+10N, MAVSDK port 14540+N")
+    ap.add_argument("--instance", type=int, default=None,
+                    help="instance N: system id 1+N, physics port 9002+10N, MAVSDK port 14540+N "
+                         "(default 0; when another sitl holds instance 0's ports and no "
+                         "--instance is given, the first free instance, said on start)")
     ap.add_argument("--home", default=None, metavar="LAT,LON,ALT",
                     help=f"start location (default {DEFAULT_HOME.lat_deg},{DEFAULT_HOME.lon_deg},{DEFAULT_HOME.alt_amsl_m:g})")
     ap.add_argument("--state-dir", default=None, metavar="DIR",
@@ -89,6 +94,38 @@ def _validate_url(url: str) -> None:
     if kind not in ("udpout", "udpin", "tcpin") or not host or not port.isdigit() \
             or not 0 < int(port) < 65536:
         raise ValueError(f"bad --mavlink URL {url!r} (want udpout:|udpin:|tcpin:HOST:PORT)")
+    try:
+        socket.getaddrinfo(host, int(port), socket.AF_INET)
+    except OSError as exc:
+        raise ValueError(f"--mavlink {url}: unknown host {host!r} ({exc.strerror or exc})") from None
+
+
+def _busy_listen_url(urls: list[str]) -> str | None:
+    """The first udpin:/tcpin: URL whose port someone else holds, or None."""
+    for url in urls:
+        kind, _, rest = url.partition(":")
+        host, _, port = rest.rpartition(":")
+        if kind in ("udpin", "tcpin") and not port_free(int(port), host,
+                                                        "tcp" if kind == "tcpin" else "udp"):
+            return url
+    return None
+
+
+def _choose_instance(asked: int | None) -> int:
+    """`asked`, or 0, or (none asked and 0 taken) the first free instance; ValueError when the
+    instance's physics port is taken, naming what to do."""
+    n = 0 if asked is None else asked
+    if port_free(physics_port(n)):
+        return n
+    other = free_instance(n + 1)
+    taken = f"physics port udp 127.0.0.1:{physics_port(n)} (instance {n}) is in use"
+    if asked is None and other is not None:
+        log.warning("%s: another sitl is running here; using --instance %d "
+                    "(system id %d, physics port %d)", taken, other, sysid_for(other),
+                    physics_port(other))
+        return other
+    hint = f"use --instance {other}" if other is not None else "use --instance N"
+    raise ValueError(f"{taken}: another sitl is running here? {hint}")
 
 
 def _stop(proc: subprocess.Popen, timeout: float = 3.0) -> None:
@@ -112,11 +149,16 @@ def main(argv=None) -> int:
         home = parse_home(args.home) if args.home else DEFAULT_HOME
         if args.speedup < 0 or args.speedup != args.speedup:
             raise ValueError("--speedup must be >= 0")
-        if not 0 <= args.instance <= 200:
-            raise ValueError("--instance must be 0..200")
-        urls = args.mavlink if args.mavlink is not None else default_mavlink_urls(args.instance)
-        for u in urls:
+        if args.instance is not None and not 0 <= args.instance <= MAX_INSTANCE:
+            raise ValueError(f"--instance must be 0..{MAX_INSTANCE}")
+        for u in args.mavlink or ():
             _validate_url(u)
+        args.instance = _choose_instance(args.instance)
+        urls = args.mavlink if args.mavlink is not None else default_mavlink_urls(args.instance)
+        busy = _busy_listen_url(urls)
+        if busy:
+            raise ValueError(f"--mavlink {busy}: the port is in use: another sitl is running "
+                             f"here? use --instance N or another port")
     except (AirframeError, ValueError) as exc:
         log.error("%s", exc)
         return 2
@@ -140,11 +182,13 @@ def main(argv=None) -> int:
         ap_cmd += ["--mavlink", u]
 
     speed = "as fast as possible" if args.speedup == 0 else f"{args.speedup:g}x real time"
-    print(f"sitl: {airframe.name} ({airframe.description}) | {speed} | sysid {sysid_for(args.instance)} "
-          f"| physics udp 127.0.0.1:{port} | state {state_dir}")
-    for u in urls:
-        print(f"  {_how_to_connect(u)}")
-    print("  Ctrl-C stops both processes.", flush=True)
+
+    def banner():
+        print(f"sitl: {airframe.name} ({airframe.description}) | {speed} | sysid "
+              f"{sysid_for(args.instance)} | physics udp 127.0.0.1:{port} | state {state_dir}")
+        for u in urls:
+            print(f"  {_how_to_connect(u)}")
+        print("  Ctrl-C stops both processes.", flush=True)
 
     stopping = False
 
@@ -160,7 +204,12 @@ def main(argv=None) -> int:
     # children ignore the terminal's Ctrl-C; the launcher stops them in order
     sim = subprocess.Popen(sim_cmd, env=env, start_new_session=True)
     time.sleep(0.05)
-    ap = subprocess.Popen(ap_cmd, env=env, start_new_session=True)
+    # the banner waits for the autopilot's first physics frame (both processes up): it writes
+    # one byte to this pipe then
+    ready_r, ready_w = os.pipe()
+    ap = subprocess.Popen(ap_cmd + ["--ready-fd", str(ready_w)], env=env,
+                          start_new_session=True, pass_fds=(ready_w,))
+    os.close(ready_w)
     reason = ""
     code = 0
     try:
@@ -171,8 +220,17 @@ def main(argv=None) -> int:
             if ap.poll() is not None:
                 reason, code = f"autopilot exited with code {ap.returncode}", 1
                 break
-            time.sleep(0.05)
+            if ready_r is not None:
+                if select.select([ready_r], [], [], 0.05)[0]:
+                    if os.read(ready_r, 1):
+                        banner()
+                    os.close(ready_r)           # EOF without a byte: the exit shows next turn
+                    ready_r = None
+            else:
+                time.sleep(0.05)
     finally:
+        if ready_r is not None:
+            os.close(ready_r)
         _stop(ap)
         _stop(sim)
     if reason:

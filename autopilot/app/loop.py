@@ -100,6 +100,7 @@ class AutopilotOptions:
     exit_after_s: float | None = None       # stop after this much simulated time (benchmarks)
     profile_out: Path | None = None
     physics_timeout_s: float | None = None  # give up if physics never answers (None: wait)
+    on_ready: object = None                 # called once after the first physics frame
 
 
 class Autopilot:
@@ -315,6 +316,8 @@ class Autopilot:
                 prof["parse"] += tc - tb
                 if self.frames == 0:
                     self._log_event(f"{frame.time_s:10.3f} first physics frame")
+                    if self.opts.on_ready is not None:
+                        self.opts.on_ready()
                 self.out = self.step(frame)
                 self.frames += 1
                 te = pc()

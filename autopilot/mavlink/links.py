@@ -366,9 +366,35 @@ class TcpInLink(Link):
 _KINDS = {"udpout": UdpOutLink, "udpin": UdpInLink, "tcpin": TcpInLink}
 
 
+class LinkOpenError(OSError):
+    """A link that cannot be opened; the message names the URL at fault."""
+
+
+def resolve_host(url: str) -> None:
+    """Raise LinkOpenError naming `url` if its host does not resolve (ValueError if malformed)."""
+    _, host, port = parse_url(url)
+    try:
+        socket.getaddrinfo(host, port, socket.AF_INET)
+    except OSError as exc:
+        raise LinkOpenError(f"MAVLink link {url}: unknown host {host!r} "
+                            f"({exc.strerror or exc})") from None
+
+
 def open_link(url: str, sysid: int, wall_clock=time.monotonic) -> Link:
-    kind, _, _ = parse_url(url)
-    return _KINDS[kind](url, sysid, wall_clock)
+    kind, host, port = parse_url(url)
+    resolve_host(url)
+    try:
+        return _KINDS[kind](url, sysid, wall_clock)
+    except LinkOpenError:
+        raise
+    except OSError as exc:
+        hint = ""
+        if exc.errno == errno.EADDRINUSE:
+            hint = " (another sitl or ground station uses it? try another port or --instance N)"
+        elif exc.errno == errno.EADDRNOTAVAIL:
+            hint = " (not an address of this machine: listen on 0.0.0.0 or 127.0.0.1)"
+        raise LinkOpenError(f"MAVLink link {url}: cannot {'bind' if kind != 'udpout' else 'open'} "
+                            f"{host}:{port}: {exc.strerror or exc}{hint}") from None
 
 
 def open_links(urls: list[str], sysid: int, wall_clock=time.monotonic) -> list[Link]:

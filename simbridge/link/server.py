@@ -6,6 +6,12 @@ arrives after more than `restart_silence_s` of silence: that is an autopilot res
 and physics continues without a reset. Malformed packets are counted and ignored. The physics
 clock advances only when a frame is stepped, never on a timeout.
 
+Peer rule: the first servo packet's sender is the autopilot served. Servo packets from any other
+address are ignored (counted in `stats["foreign"]`, logged once per `foreign_log_s` with the
+sender's address: another autopilot or a second `sitl` aimed at this port), unless the served
+peer has been silent for more than `restart_silence_s`: then the new sender is an autopilot that
+restarted on a new socket (a reboot re-executes the process) and becomes the peer.
+
 Control datagrams (docs/faults.md) share the port: a datagram whose first byte is '{' (servo
 packets start with a binary magic) is a JSON object `{"fault": SPEC}`; SPEC is applied to
 `sim.faults` at the current sim time and answered `{"fault_ack": STATE}` (plus `"error"` and the
@@ -33,14 +39,19 @@ from sitl.jsonlink import PacketError, encode_state, unpack_servo
 _log = logging.getLogger(__name__)
 
 
+def _fmt(addr) -> str:
+    return f"{addr[0]}:{addr[1]}" if isinstance(addr, tuple) and len(addr) >= 2 else str(addr)
+
+
 def log(msg: str) -> None:
     _log.info(msg)
 
 
 class PhysicsServer:
     def __init__(self, sim, host: str = "127.0.0.1", port: int = 9002, spin_s: float = 300e-6,
-                 restart_silence_s: float = 1.0, logger=log):
+                 restart_silence_s: float = 1.0, logger=log, foreign_log_s: float = 5.0):
         self.sim, self.spin_s, self.restart_silence_s, self.log = sim, spin_s, restart_silence_s, logger
+        self.foreign_log_s = foreign_log_s
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             self.sock.bind((host, port))
@@ -52,18 +63,21 @@ class PhysicsServer:
         self.last_rx = 0.0
         self.cached: bytes | None = None
         self.busy_s = 0.0       # wall time spent handling frames (step + sensors + encoding)
-        self.stats = {"stepped": 0, "duplicates": 0, "refused": 0, "malformed": 0, "restarts": 0}
+        self.peer = None        # address of the autopilot served (first servo packet's sender)
+        self.stats = {"stepped": 0, "duplicates": 0, "refused": 0, "malformed": 0, "restarts": 0,
+                      "foreign": 0}
         self.control_stats = {"applied": 0, "rejected": 0, "malformed": 0}
         self._stop = False
         self._malformed_logged = -1e9
+        self._foreign_logged = -1e9
 
     @property
     def address(self) -> tuple[str, int]:
         return self.sock.getsockname()
 
     # -- frame rules (no I/O: testable directly) --------------------------------------------
-    def handle(self, data: bytes) -> bytes | None:
-        """The reply to one datagram, or None when it is dropped."""
+    def handle(self, data: bytes, addr=None) -> bytes | None:
+        """The reply to one datagram from `addr`, or None when it is dropped."""
         if data[:1] == b"{":
             return self.handle_control(data)
         try:
@@ -72,6 +86,14 @@ class PhysicsServer:
             self._malformed(exc)
             return None
         now = time.monotonic()
+        if addr is not None and addr != self.peer:
+            if self.peer is not None and now - self.last_rx <= self.restart_silence_s:
+                self._foreign(addr, now)
+                return None
+            if self.peer is not None:
+                self.log(f"autopilot now at {_fmt(addr)} (the one at {_fmt(self.peer)} has been "
+                         f"silent {now - self.last_rx:.1f} s)")
+            self.peer = addr
         fc, last = pkt.frame_count, self.last_frame
         if last is None:
             self.log(f"first frame {fc} at {pkt.frame_rate_hz} Hz ({len(pkt.pwm_us)} channels)")
@@ -130,6 +152,14 @@ class PhysicsServer:
             reply["fault_ack"] = state
         return b"\n" + orjson.dumps(reply) + b"\n"
 
+    def _foreign(self, addr, now: float) -> None:
+        n = self.stats["foreign"] = self.stats["foreign"] + 1
+        if now - self._foreign_logged > self.foreign_log_s:
+            self._foreign_logged = now
+            self.log(f"ignoring servo packets from {_fmt(addr)}: serving the autopilot at "
+                     f"{_fmt(self.peer)} ({n} ignored so far; another autopilot or a second sitl "
+                     f"sending to this port? give it its own --instance)")
+
     def _malformed(self, exc: Exception) -> None:
         self.stats["malformed"] += 1
         now = time.monotonic()
@@ -159,7 +189,7 @@ class PhysicsServer:
                     continue
             data, addr = got
             t0 = clock()
-            reply = self.handle(data)
+            reply = self.handle(data, addr)
             self.busy_s += clock() - t0
             if reply is not None:
                 try:

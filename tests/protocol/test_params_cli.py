@@ -19,10 +19,13 @@ def run(harness, *args):
 
 def test_cli_get_set_export_import(harness, tmp_path):
     p = harness.params
-    rc, out = run(harness, "get", "WPNAV_SPEED")
-    assert rc == 0 and "WPNAV_SPEED = 500" in out
+    rc, out = run(harness, "get", "WPNAV_SPEED", "RTL_ALT")
+    assert rc == 0 and "WPNAV_SPEED = 500 (REAL32, index " in out and "RTL_ALT = " in out
+    assert "type 9" not in out
+    rc, out = run(harness, "get", "WPNAV_SPEED", "NO_SUCH_PARAM")
+    assert rc == 1 and "WPNAV_SPEED = 500" in out and "NO_SUCH_PARAM: unknown" in out
     rc, out = run(harness, "set", "WPNAV_SPEED", "725")
-    assert rc == 0 and "PARAM_VALUE WPNAV_SPEED = 725" in out and p.get("WPNAV_SPEED") == 725
+    assert rc == 0 and "WPNAV_SPEED = 725 (REAL32, index " in out and p.get("WPNAV_SPEED") == 725
     rc, out = run(harness, "set", "ANGLE_MAX", "99999")
     assert rc == 1 and "out of range" in out and p.get("ANGLE_MAX") == 3000
     rc, out = run(harness, "set", "NO_SUCH_PARAM", "1")

@@ -50,7 +50,7 @@ def test_control_interleaved_with_frames(server, client):
     got = [decode_state(exchange(client, addr, pack_servo(250, fc, PWM))) for fc in range(300, 400)]
     assert any("gps" in s["sensors"] for s in got)
     assert server.stats == {"stepped": 399, "duplicates": 1, "refused": 0, "malformed": 0,
-                            "restarts": 0}
+                            "restarts": 0, "foreign": 0}
     assert server.control_stats == {"applied": 3, "rejected": 0, "malformed": 0}
 
 

@@ -72,7 +72,53 @@ def test_restart_after_silence_accepts_lower_count(client):
         time.sleep(0.1)
         assert decode_state(srv.handle(pack_servo(250, 5, PWM)))["frame_count"] == 5
         assert srv.stats == {"stepped": 2, "duplicates": 0, "refused": 1, "malformed": 0,
-                             "restarts": 1}
+                             "restarts": 1, "foreign": 0}
+    finally:
+        srv.close()
+
+
+def test_a_second_sender_is_ignored_and_named(client):
+    """Another program sending servo packets to the port (a second sitl's autopilot) does not
+    step the physics nor pass for an autopilot restart; simbridge says so once, with its address;
+    frame 0 from the served peer is still a restart."""
+    said = []
+    srv = PhysicsServer(Simulator(load_airframe("os4")), "127.0.0.1", 0, logger=said.append)
+    ours, other = ("127.0.0.1", 40001), ("127.0.0.1", 40002)
+    try:
+        for fc in range(1, 50):
+            assert srv.handle(pack_servo(250, fc, PWM), ours) is not None
+        for fc in range(0, 20):                                    # the intruder, from frame 0
+            assert srv.handle(pack_servo(250, fc, PWM), other) is None
+        assert srv.stats["foreign"] == 20 and srv.stats["restarts"] == 0
+        assert srv.stats["stepped"] == 49 and srv.peer == ours
+        texts = [m for m in said if "ignoring" in m]
+        assert texts == ["ignoring servo packets from 127.0.0.1:40002: serving the autopilot at "
+                         "127.0.0.1:40001 (1 ignored so far; another autopilot or a second sitl "
+                         "sending to this port? give it its own --instance)"]
+        assert decode_state(srv.handle(pack_servo(250, 50, PWM), ours))["frame_count"] == 50
+        assert decode_state(srv.handle(pack_servo(250, 0, PWM), ours))["frame_count"] == 0
+        assert srv.stats["restarts"] == 1 and srv.stats["stepped"] == 51
+        assert not any("restart" in m for m in said[:-1])
+    finally:
+        srv.close()
+
+
+def test_a_new_socket_after_the_peer_went_silent_is_the_restarted_autopilot(client):
+    """A reboot re-executes the autopilot: its frame 0 comes from a new port once the old one
+    has been silent for restart_silence_s; it becomes the peer."""
+    said = []
+    srv = PhysicsServer(Simulator(load_airframe("os4")), "127.0.0.1", 0,
+                        restart_silence_s=0.05, logger=said.append)
+    old, new = ("127.0.0.1", 40001), ("127.0.0.1", 40003)
+    try:
+        for fc in range(1, 10):
+            srv.handle(pack_servo(250, fc, PWM), old)
+        assert srv.handle(pack_servo(250, 0, PWM), new) is None    # the old one just spoke
+        time.sleep(0.1)
+        assert decode_state(srv.handle(pack_servo(250, 0, PWM), new))["frame_count"] == 0
+        assert srv.peer == new and srv.stats["restarts"] == 1
+        assert any(m.startswith("autopilot now at 127.0.0.1:40003") for m in said)
+        assert srv.handle(pack_servo(250, 10, PWM), old) is None
     finally:
         srv.close()
 
