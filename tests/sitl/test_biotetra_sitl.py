@@ -87,7 +87,7 @@ def test_omni_rotate_full_turn(tmp_path):
         assert s.stop() == 0
 
 
-@pytest.mark.parametrize("module", [1, 2])
+@pytest.mark.parametrize("module", [1])          # module 2: the README sequence below
 def test_module_failure_keeps_station_and_lands(tmp_path, module):
     s = Sitl(tmp_path, speedup=0, airframe="biotetra")
     try:
@@ -96,5 +96,27 @@ def test_module_failure_keeps_station_and_lands(tmp_path, module):
         assert r.returncode == 0, r.stdout + r.stderr + s.output()
         assert "landed and disarmed" in r.stdout
         assert f"Motor {module} failed" in r.stdout
+    finally:
+        assert s.stop() == 0
+
+
+def test_readme_sequence_on_one_biotetra_sitl(tmp_path):
+    """Issue #17: the README's BioTetra commands exactly as written, one after another on one
+    `sitl --airframe biotetra` (the airframe's EKF on its 0.3 m GPS): each script's pass limit
+    follows the estimator the vehicle reports (figure8 0.5 x, omni_rotate 0.4 x EKF_GPS_P_NOISE;
+    measured here 91-94 mm and 6.8-7.3 cm, against 150 mm and 12 cm) and says so."""
+    s = Sitl(tmp_path, speedup=0, airframe="biotetra")
+    try:
+        out = {}
+        for script, args in (("figure8.py", ()), ("omni_rotate.py", ()),
+                             ("module_failure.py", ("--module", "2"))):
+            r = _run(script, s, *args, timeout=300)
+            assert r.returncode == 0, script + ": " + r.stdout + r.stderr + s.output()
+            assert "PASS" in r.stdout and "landed and disarmed" in r.stdout
+            out[script] = r.stdout
+        assert ("pass limit on the max error: 0.15 m = 0.5 x the GPS noise 0.3 m (estimator: "
+                "ekf, EKF_GPS_P_NOISE)") in out["figure8.py"]
+        assert "0.12 m = 0.4 x the GPS noise 0.3 m" in out["omni_rotate.py"]
+        assert "Motor 2 failed" in out["module_failure.py"]
     finally:
         assert s.stop() == 0

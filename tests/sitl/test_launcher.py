@@ -23,7 +23,10 @@ def test_help_documents_every_flag():
 @pytest.mark.parametrize("args,msg", [(["--airframe", "nope"], "unknown airframe"),
                                       (["--speedup", "-1"], "speedup"),
                                       (["--mavlink", "serial:/dev/x"], "bad --mavlink"),
-                                      (["--home", "91,0,0"], "home")])
+                                      (["--home", "91,0,0"], "home"),
+                                      (["--mavlink", "udpin:999.1.1.1:14550"],
+                                       "--mavlink udpin:999.1.1.1:14550: unknown host "
+                                       "'999.1.1.1'")])
 def test_bad_arguments_exit_nonzero_with_one_line(args, msg):
     r = subprocess.run([sys.executable, "-m", "sitl.launcher", *args], capture_output=True,
                        text=True, cwd=REPO, timeout=30)
@@ -116,3 +119,53 @@ def test_negative_wind_is_passed_through(tmp_path, sitl_factory):
     s, g = sitl_factory(speedup=0, extra=("--wind=-3,0,0",))     # "=" for a leading minus
     g.pump(0.5)
     assert s.proc.poll() is None
+
+
+def test_a_second_sitl_on_taken_ports_says_what_to_do(tmp_path):
+    """Issue #17 item 5: a second `sitl` on an instance whose ports are taken prints no banner
+    and one line naming --instance; without --instance it takes the first free instance and
+    says which; the banner comes once both processes are up."""
+    from sitl.testing import free_udp_port
+    first = Sitl(tmp_path / "a", speedup=0)
+    try:
+        first.wait_ready()
+        out = first.output()
+        assert out.index("simbridge: first frame") < out.index("sitl: os4")   # both up first
+        r = subprocess.run([sys.executable, "-m", "sitl.launcher", "--instance",
+                            str(first.instance), "--speedup", "0", "--state-dir",
+                            str(tmp_path / "b"), "--mavlink", f"udpout:127.0.0.1:{free_udp_port()}"],
+                           capture_output=True, text=True, cwd=REPO, timeout=30)
+        assert r.returncode == 2 and r.stdout == ""
+        assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+        assert (f"sitl: physics port udp 127.0.0.1:{9002 + 10 * first.instance} (instance "
+                f"{first.instance}) is in use: another sitl is running here? use --instance "
+                ) in r.stderr
+    finally:
+        assert first.stop() == 0
+    import socket
+    hold = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)      # instance 0's physics port
+    try:
+        try:
+            hold.bind(("127.0.0.1", 9002))
+        except OSError:
+            pass                                  # someone else's sitl holds it: as good
+        p = subprocess.Popen([sys.executable, "-m", "sitl.launcher", "--speedup", "0",
+                              "--state-dir", str(tmp_path / "c"), "--mavlink",
+                              f"udpout:127.0.0.1:{free_udp_port()}"], stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True, cwd=REPO)
+        try:
+            lines = []
+            while not any(ln.startswith("sitl: os4") for ln in lines):
+                ln = p.stdout.readline()
+                assert ln, "".join(lines)
+                lines.append(ln)
+            text = "".join(lines)
+            assert "sitl: physics port udp 127.0.0.1:9002 (instance 0) is in use: another sitl " \
+                   "is running here; using --instance " in text, text
+            n = int(text.split("using --instance ")[1].split()[0])
+            assert n > 0 and f"sysid {n + 1} | physics udp 127.0.0.1:{9002 + 10 * n}" in text
+        finally:
+            p.send_signal(signal.SIGTERM)
+            assert p.wait(15) == 0
+    finally:
+        hold.close()

@@ -159,3 +159,13 @@ def test_cli_bad_args_exit_nonzero_with_one_line(args, word):
     assert r.returncode != 0
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and word in lines[0], r.stderr
+
+
+def test_a_bad_host_names_the_url():
+    """Issue #17 item 7: the autopilot's error names the URL at fault."""
+    from autopilot.mavlink.links import LinkOpenError, open_link
+    with pytest.raises(LinkOpenError, match=r"MAVLink link udpin:999\.1\.1\.1:14550: unknown "
+                                            r"host '999\.1\.1\.1'"):
+        open_link("udpin:999.1.1.1:14550", 1)
+    with pytest.raises(LinkOpenError, match=r"MAVLink link udpout:no\.such\.host\.invalid:14550"):
+        open_link("udpout:no.such.host.invalid:14550", 1)
