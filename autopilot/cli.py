@@ -40,6 +40,15 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--profile-out", default=None, help="write per-stage timing JSON here at exit")
     ap.add_argument("--physics-timeout", type=float, default=None,
                     help="exit non-zero if the physics does not answer for this many wall seconds")
+    ap.add_argument("--logs", choices=("full", "tlog", "none"), default="full",
+                    help="full: .tlog, .flight and .sensors.jsonl; tlog: the MAVLink log only "
+                         "(no plot_log.py, no replay); none (default full)")
+    ap.add_argument("--log-keep", type=int, default=10, metavar="N",
+                    help="keep the last N runs' logs, delete older ones at start; 0 keeps all "
+                         "(default 10)")
+    ap.add_argument("--log-max-mb", type=float, default=256.0, metavar="MB",
+                    help="each high-rate log (.flight, .sensors.jsonl) stops at this size per "
+                         "run; 0: no cap (default 256)")
     ap.add_argument("--ready-fd", type=int, default=None, help=argparse.SUPPRESS)  # sitl's
     add_common_arguments(ap)
     return ap
@@ -100,7 +109,9 @@ def main(argv=None) -> int:
         sysid=args.sysid or sysid_for(args.instance), state_dir=state_dir,
         exit_after_s=args.exit_after,
         profile_out=Path(args.profile_out) if args.profile_out else None,
-        physics_timeout_s=args.physics_timeout, on_ready=_ready_writer(args.ready_fd))
+        physics_timeout_s=args.physics_timeout, on_ready=_ready_writer(args.ready_fd),
+        log_mode=args.logs, log_keep=args.log_keep,
+        log_max_mb=args.log_max_mb if args.log_max_mb > 0 else None)
     try:
         ap = Autopilot(airframe, home, opts)
     except (OSError, ValueError) as exc:

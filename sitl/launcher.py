@@ -2,7 +2,8 @@
 
 Command-line contract (stable; scripts and tests outside the repository rely on it):
     sitl [--airframe NAME|PATH.yaml] [--speedup S] [--mavlink URL]... [--instance N]
-         [--home LAT,LON,ALT] [--state-dir DIR] [--log-level LEVEL] [--version]
+         [--home LAT,LON,ALT] [--state-dir DIR] [--logs full|tlog|none] [--log-keep N]
+         [--log-max-mb MB] [--log-level LEVEL] [--version]
 SIGINT/SIGTERM stop both processes and exit 0; if either dies the other is stopped and sitl
 exits non-zero with a one-line reason.
 """
@@ -69,6 +70,16 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--fault", action="append", default=[], metavar="SPEC@T",
                     help="scripted sensor fault for simbridge, e.g. gps.mode=lost@30 "
                          "(repeatable; grammar in docs/faults.md)")
+    ap.add_argument("--logs", choices=("full", "tlog", "none"), default="full",
+                    help="what each run writes to <state dir>/logs: full (.tlog, .flight, "
+                         ".sensors.jsonl: ~1.2 GB per hour at 1x, docs/logs.md), tlog (the "
+                         "MAVLink log only, ~10 MB per hour), none (default full)")
+    ap.add_argument("--log-keep", type=int, default=10, metavar="N",
+                    help="keep the last N runs' logs (older ones deleted at start); 0 keeps all "
+                         "(default 10)")
+    ap.add_argument("--log-max-mb", type=float, default=256.0, metavar="MB",
+                    help=".flight and .sensors.jsonl each stop at this size per run (~27 min "
+                         "at 1x); 0: no cap (default 256)")
     add_common_arguments(ap)
     return ap
 
@@ -177,7 +188,8 @@ def main(argv=None) -> int:
     ap_cmd = [py, "-m", "autopilot.cli", "--airframe", args.airframe, "--instance",
               str(args.instance), "--speedup", repr(args.speedup), f"--home={home_s}",
               "--physics", f"127.0.0.1:{port}", "--state-dir", str(state_dir),
-              "--physics-timeout", "30", "--log-level", args.log_level]
+              "--physics-timeout", "30", "--log-level", args.log_level, "--logs", args.logs,
+              "--log-keep", str(args.log_keep), "--log-max-mb", repr(args.log_max_mb)]
     for u in urls:
         ap_cmd += ["--mavlink", u]
 

@@ -101,6 +101,9 @@ class AutopilotOptions:
     profile_out: Path | None = None
     physics_timeout_s: float | None = None  # give up if physics never answers (None: wait)
     on_ready: object = None                 # called once after the first physics frame
+    log_mode: str = "full"                  # full | tlog | none (autopilot.logs.LOG_MODES)
+    log_keep: int = 10                      # numbered runs kept in <state_dir>/logs (0: all)
+    log_max_mb: float | None = 256.0        # cap of each high-rate log per run (None: none)
 
 
 class Autopilot:
@@ -129,9 +132,12 @@ class Autopilot:
         self._report_cache = (-1.0, None)
         self.params.on_change(self._param_changed)
         from autopilot.logs import open_logs
-        self.logs = open_logs(opts.state_dir, meta={"airframe": airframe.name,
-                                                    "estimator": self.estimator.name,
-                                                    "frame_rate_hz": int(self.params["SCHED_LOOP_RATE"])})
+        self.logs = open_logs(opts.state_dir if opts.log_mode != "none" else None,
+                              meta={"airframe": airframe.name,
+                                    "estimator": self.estimator.name,
+                                    "frame_rate_hz": int(self.params["SCHED_LOOP_RATE"])},
+                              flight=opts.log_mode == "full", sensors=opts.log_mode == "full",
+                              keep=opts.log_keep, max_mb=opts.log_max_mb)
         self.gcs = None
         if opts.mavlink_urls:
             from autopilot.mavlink.gcs import GcsService

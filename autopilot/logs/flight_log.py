@@ -179,10 +179,12 @@ class FlightLog(SafeWriter):
     """Fixed-size binary records, one per frame. `frame(...)` never raises."""
     label = "flight log"
 
-    def __init__(self, path, capacity: int = 512, clock=time.time, meta: dict | None = None):
+    def __init__(self, path, capacity: int = 512, clock=time.time, meta: dict | None = None,
+                 max_bytes: int | None = None):
         self.path = Path(path)
         self.clock = clock
         self.records = 0
+        self.max_records = None if max_bytes is None else max(0, int(max_bytes) // RECORD_SIZE)
         self._cap = int(capacity)
         self._raw = bytearray(self._cap * RECORD_SIZE)
         self.buffer = np.frombuffer(self._raw, RECORD_DTYPE)   # numpy view of the same bytes
@@ -271,6 +273,10 @@ class FlightLog(SafeWriter):
         except Exception as exc:
             self._disable(f"flight log disabled after write error: {exc}")
         self._n = 0
+        if self.max_records is not None and self.records >= self.max_records and self._f:
+            self._disable(f"flight log stopped at its cap ({self.records * RECORD_SIZE / 1e6:.1f} MB,"
+                          f" sitl --log-max-mb): {self.path.name} is complete up to "
+                          f"{self.records} frames; the tlog goes on")
 
     def close(self) -> None:
         self.flush()
@@ -281,10 +287,13 @@ class SensorLog(SafeWriter):
     """The physics' JSON state lines, verbatim, one per line (input of replay.py)."""
     label = "sensor log"
 
-    def __init__(self, path, clock=time.time, buffer_bytes: int = 1 << 20):
+    def __init__(self, path, clock=time.time, buffer_bytes: int = 1 << 20,
+                 max_bytes: int | None = None):
         self.path = Path(path)
         self.clock = clock
         self.lines = 0
+        self.bytes = 0
+        self.max_bytes = max_bytes
         self._last_flush = clock()
         self._open(self.path, buffer_bytes)
 
@@ -295,15 +304,19 @@ class SensorLog(SafeWriter):
             return
         try:
             if raw[:1] == b"\n" and raw[-1:] == b"\n" and raw.count(b"\n", 1, -1) == 0:
-                f.write(memoryview(raw)[1:])                 # the common case: no copy
+                self.bytes += f.write(memoryview(raw)[1:])   # the common case: no copy
             else:
                 seg = raw.strip().rpartition(b"\n")[2]
-                f.write(seg + b"\n")
+                self.bytes += f.write(seg + b"\n")
             self.lines += 1
             now = self.clock() if now is None else now
             if now - self._last_flush >= FLUSH_EVERY_S:
                 self._last_flush = now
                 f.flush()
+                if self.max_bytes is not None and self.bytes >= self.max_bytes:
+                    self._disable(f"sensor log stopped at its cap ({self.bytes / 1e6:.1f} MB, "
+                                  f"sitl --log-max-mb): {self.path.name} holds the first "
+                                  f"{self.lines} frames; the tlog goes on")
         except Exception as exc:
             self._disable(f"sensor log disabled after write error: {exc}")
 
