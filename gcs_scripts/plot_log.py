@@ -34,6 +34,27 @@ def shade(ax, t, mask, color, label=None):
                         alpha=0.25, step="mid", label=label, linewidth=0)
 
 
+def legend_above(ax, ncol: int) -> None:
+    """The legend in a row above the axes, off the data."""
+    ax.legend(loc="lower right", bbox_to_anchor=(1.0, 1.01), ncol=ncol, fontsize=8,
+              frameon=False, borderaxespad=0.0)
+
+
+def unwrap_finite(a: np.ndarray) -> np.ndarray:
+    """np.unwrap over the finite samples (NaN gaps stay NaN)."""
+    out = np.array(a, dtype=float)
+    ok = np.isfinite(out)
+    if ok.any():
+        out[ok] = np.unwrap(out[ok])
+    return out
+
+
+def near_branch(a: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Each angle of `a` moved by a whole number of turns to lie within pi of `ref`."""
+    a = np.asarray(a, dtype=float)
+    return a + 2 * np.pi * np.round((ref - a) / (2 * np.pi))
+
+
 def main(argv=None) -> int:
     ap = script_parser(__doc__)
     ap.add_argument("log", type=Path, help="a .flight log (<state dir>/logs/NNN.flight)")
@@ -71,7 +92,7 @@ def main(argv=None) -> int:
         ax.set_ylabel(f"{lab} [m]")
         ax.grid(alpha=0.3)
     axs[2].invert_yaxis()
-    axs[0].legend(loc="upper right", ncol=4, fontsize=8)
+    legend_above(axs[0], ncol=4)
     axs[-1].set_xlabel("sim time [s]")
     fig.suptitle(f"{a.log.name}: position tracking (NED)")
     fig.tight_layout()
@@ -88,6 +109,10 @@ def main(argv=None) -> int:
     tgt[att_kinds, 0] = r["sp_roll"][att_kinds]
     tgt[att_kinds, 1] = r["sp_pitch"][att_kinds]
     tgt[kind == 0] = np.nan
+    # yaw unwrapped (a turn is a ramp, not a saw); truth and target put on the estimate's branch
+    e_est[:, 2] = unwrap_finite(e_est[:, 2])
+    e_true[:, 2] = near_branch(e_true[:, 2], e_est[:, 2])
+    tgt[:, 2] = near_branch(tgt[:, 2], e_est[:, 2])
     fig, axs = plt.subplots(3, 1, sharex=True, figsize=(11, 8))
     for i, (ax, lab) in enumerate(zip(axs, ("roll", "pitch", "yaw"))):
         ax.plot(t, np.degrees(tgt[:, i]), "k--", lw=1.2, label="target")
@@ -95,7 +120,7 @@ def main(argv=None) -> int:
         ax.plot(t, np.degrees(e_true[:, i]), "C1", lw=1.0, alpha=0.8, label="truth")
         ax.set_ylabel(f"{lab} [deg]")
         ax.grid(alpha=0.3)
-    axs[0].legend(loc="upper right", ncol=3, fontsize=8)
+    legend_above(axs[0], ncol=3)
     axs[-1].set_xlabel("sim time [s]")
     fig.suptitle(f"{a.log.name}: attitude tracking")
     fig.tight_layout()
@@ -124,7 +149,7 @@ def main(argv=None) -> int:
                 ax.plot(t, -s3, "r", lw=0.8)
             ax.set_title(f"{name} {comps[col]} [{unit}]", fontsize=9)
             ax.grid(alpha=0.3)
-    axs[0, 0].legend(loc="upper right", fontsize=7)
+    legend_above(axs[0, 0], ncol=2)
     for ax in axs[-1]:
         ax.set_xlabel("sim time [s]")
     fig.suptitle(f"{a.log.name}: estimator error"
@@ -151,7 +176,7 @@ def main(argv=None) -> int:
         ax.grid(alpha=0.3)
     axs[0].set_ylabel("rotor speed [rad/s]")
     axs[1].set_ylabel("PWM [us]")
-    axs[0].legend(loc="upper right", ncol=5, fontsize=8)
+    legend_above(axs[0], ncol=8)
     axs[-1].set_xlabel("sim time [s]")
     fig.suptitle(f"{a.log.name}: actuator outputs (saturation shaded, "
                  f"{100 * sat.mean():.1f}% of frames)")

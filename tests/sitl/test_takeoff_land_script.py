@@ -34,13 +34,14 @@ def test_takeoff_hover_fly_land(tmp_path, speedup, estimator, tolerance):
 
 
 def test_twice_then_a_mission_on_one_sitl(tmp_path):
-    """Issue #17 item 1: after a run lands, the vehicle is in LAND, where the pre-arm checks fail
+    """Issue #17, the README's commands one after another on one sitl (takeoff_land.py twice,
+    then mission.py with the example plan that has fence and rally items). Item 1: after a run lands, the vehicle is in LAND, where the pre-arm checks fail
     ("Mode not armable"); the next run (takeoff_land, then mission.py) switches to GUIDED first
     and flies again on the same sitl."""
     s = Sitl(tmp_path, speedup=0)
     url = f"udpin:127.0.0.1:{s.gcs_port}"
     runs = [("takeoff_land", "--connect", url, "--alt", "5", "--hold", "3", "--distance", "5")] * 2
-    runs.append(("mission", str(REPO / "gcs_scripts" / "examples" / "square.plan"),
+    runs.append(("mission", str(REPO / "gcs_scripts" / "examples" / "square_fence_rally.plan"),
                  "--connect", url))
     try:
         for k, (name, *args) in enumerate(runs, 1):
@@ -53,5 +54,7 @@ def test_twice_then_a_mission_on_one_sitl(tmp_path):
                 assert "landed and disarmed" in r.stdout
             else:
                 assert "PASS: mission complete, landed and disarmed" in r.stdout
+                assert "uploaded 5 fence items" in r.stdout         # the example's fence
+                assert "uploaded 1 rally items" in r.stdout         # and rally point
     finally:
         assert s.stop() == 0
