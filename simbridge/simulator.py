@@ -54,6 +54,7 @@ class Simulator:
         self.data = mujoco.MjData(self.model)
         self._qpos, self._qvel = self.data.qpos, self.data.qvel
         self._qacc, self._qfrc = self.data.qacc, self.data.qfrc_applied
+        self._v0 = None                      # free-joint velocity at the start of the frame
         self._opt = self.model.opt
         self.parts: dict = {}
         for kind, cls in PHYSICS.items():
@@ -162,6 +163,8 @@ class Simulator:
         for begin in self._begin:
             begin(fr)
         rows = self._rows(ss.n)
+        self._v0 = qvel[:3].tolist()       # the frame's mean acceleration is (v1 - v0) / dt
+        self._q0 = qpos[3:7].tolist()      # ... rotated into the body at mid-frame attitude
         hdt = 0.5 * ss.dt
         step = mujoco.mj_step
         pre, subs = self._pre, self._subs
@@ -224,11 +227,27 @@ class Simulator:
         x, y, z, qw, qx, qy, qz = qp[:7]
         vel = self._qvel.tolist()
         p, q, r = vel[3:6]
-        an, ae, ad = self._qacc.tolist()[:3]   # RK4-averaged acceleration of the last substep
+        # the accelerometer's specific force is the frame's mean (velocity change over the
+        # frame / its length), as a real IMU integrates at kHz behind its anti-alias filter: the
+        # last substep's acceleration alone misses a contact impulse in an earlier substep
+        # (touchdown: up to 0.5 m/s of velocity the EKF never saw, issue #17 item 11)
+        v0 = self._v0
         rm = quat_to_rot(qw, qx, qy, qz)
+        if v0 is not None:
+            an, ae, ad = ((vel[0] - v0[0]) / frame_dt, (vel[1] - v0[1]) / frame_dt,
+                          (vel[2] - v0[2]) / frame_dt)
+            a0, a1, a2, a3 = self._q0
+            if a0 * qw + a1 * qx + a2 * qy + a3 * qz < 0.0:
+                a0, a1, a2, a3 = -a0, -a1, -a2, -a3
+            mw, mx, my, mz = a0 + qw, a1 + qx, a2 + qy, a3 + qz      # mid-frame attitude
+            k = 1.0 / math.sqrt(mw * mw + mx * mx + my * my + mz * mz)
+            ra = quat_to_rot(mw * k, mx * k, my * k, mz * k)
+        else:
+            an, ae, ad = self._qacc.tolist()[:3]
+            ra = rm
         ad -= G
-        accel = [rm[0] * an + rm[3] * ae + rm[6] * ad, rm[1] * an + rm[4] * ae + rm[7] * ad,
-                 rm[2] * an + rm[5] * ae + rm[8] * ad]
+        accel = [ra[0] * an + ra[3] * ae + ra[6] * ad, ra[1] * an + ra[4] * ae + ra[7] * ad,
+                 ra[2] * an + ra[5] * ae + ra[8] * ad]
         gyro = [p, q, r]
         pos = [x, y, z]
         vel_ned = vel[:3]

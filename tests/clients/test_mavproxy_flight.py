@@ -31,7 +31,8 @@ def test_mavproxy_modes_arm_takeoff_and_land(rig_factory, mavproxy_factory):
         mp.expect(rf"^Mode {name}$", mark)          # MAVProxy's own line, from the heartbeat
         wait_for(lambda: obs.mode() == number, f"heartbeat custom_mode {number}", obs=obs,
                  wall_s=10)
-    assert "AP: Mode GUIDED" in mp.output()            # the vehicle's STATUSTEXT, relayed
+    mp.expect(r"AP: Mode GUIDED")                      # the vehicle's STATUSTEXT, relayed
+    #                                                  (may come after MAVProxy's own line)
 
     mark = mp.send("arm throttle")
     mp.expect(r"COMPONENT_ARM_DISARM: ACCEPTED", mark)
@@ -84,7 +85,7 @@ def test_mavproxy_param_show_set_and_refused_set(rig_factory, mavproxy_factory):
 
     mp.close()
     assert not mp.group_alive()
-    parm = list(mp.cwd.glob("mav_*_1.parm"))
+    parm = list(mp.cwd.glob("mav_*_1.parm")) + list(mp.cwd.glob("mav.parm"))  # mav.parm: sysid 1
     assert parm and re.search(r"^WPNAV_SPEED\s+500", parm[0].read_text(), re.M)  # fetch-time copy
     assert rig.stop() == 0
     text = (rig.sitl.state_dir / "params.parm").read_text()

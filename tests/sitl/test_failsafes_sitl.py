@@ -35,7 +35,9 @@ def test_gcs_heartbeat_loss_triggers_rtl_in_wall_time(sitl_factory):
     g.wait(lambda: g.mode() == 6, what="RTL after GCS loss", sim_s=10)
     assert 2.0 <= time.monotonic() - t_hb < 4.0          # FS_GCS_TIMEOUT after the last beat
     assert time.monotonic() - t_stop < 4.0
-    assert any("GCS Failsafe" in t for t in g.texts)
+    # the text may arrive after the HEARTBEAT showing RTL (issue #17 item 10): wait for it
+    g.wait(lambda: any("GCS Failsafe" in t for t in g.texts), what="'GCS Failsafe' text",
+           sim_s=2)
 
 
 def test_reboot_restarts_the_autopilot_while_physics_runs(sitl_factory):

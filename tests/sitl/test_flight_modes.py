@@ -19,8 +19,7 @@ def test_identity_and_mode_names(sitl_factory):
     assert g.m.flightmode == "STABILIZE"
     g.m.set_mode("ALT_HOLD")
     g.wait(lambda: g.mode() == 2, what="ALT_HOLD")
-    g.pump()
-    assert g.m.flightmode == "ALT_HOLD"
+    g.wait(lambda: g.m.flightmode == "ALT_HOLD", what="pymavlink's flightmode ALT_HOLD", sim_s=2)
 
 
 def test_commands_in_wrong_state_get_the_right_ack(sitl_factory):

@@ -3,7 +3,10 @@
 `record(name)` flies airframe `name` open loop for 2.5 s at 250 frames/s under a deterministic
 PWM sequence (rotors around hover with a roll/pitch/yaw wobble, tilt servos sweeping, one motor
 off at 2 s) and returns the per-frame state as arrays. The .npz next to this file was written by
-`python -m tests.unit.golden_physics` on the code before the one-step-loop refactor.
+`python -m tests.unit.golden_physics` on the code before the one-step-loop refactor; its
+`accel` and `imu_accel` arrays were re-recorded when the accelerometer became the frame's mean
+specific force instead of the last substep's (issue #17 item 11: a touchdown impulse in an
+earlier substep was invisible to the IMU); every other array is the original recording.
 """
 from __future__ import annotations
 
