@@ -72,7 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "(repeatable; grammar in docs/faults.md)")
     ap.add_argument("--logs", choices=("full", "tlog", "none"), default="full",
                     help="what each run writes to <state dir>/logs: full (.tlog, .flight, "
-                         ".sensors.jsonl: ~1.2 GB per hour at 1x, docs/logs.md), tlog (the "
+                         ".sensors.jsonl: ~1.1 GB per hour at 1x, docs/logs.md), tlog (the "
                          "MAVLink log only, ~10 MB per hour), none (default full)")
     ap.add_argument("--log-keep", type=int, default=10, metavar="N",
                     help="keep the last N runs' logs (older ones deleted at start); 0 keeps all "

@@ -5,7 +5,7 @@
     NNN.sensors.jsonl  the physics' raw JSON state lines, for estimator replay (replay.py)
     LASTLOG.TXT        the last run number used
 
-Growth (docs/logs.md): the two high-rate logs take ~1.2 GB per hour at 1x; each stops at
+Growth (docs/logs.md): the two high-rate logs take ~1.1 GB per hour at 1x; each stops at
 `max_mb` per run and only the last `keep` runs are kept (sitl --logs, --log-max-mb, --log-keep).
 
     logs = open_logs(state_dir, meta={...})      # never raises; disabled with a warning
