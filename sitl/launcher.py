@@ -40,6 +40,8 @@ examples:
   sitl                                   os4 in real time, QGroundControl autoconnects
   sitl --speedup 0 --mavlink udpin:127.0.0.1:14551   as fast as possible, a script connects
   sitl --instance 1                      a second vehicle: sysid 2, physics port 9012, MAVSDK 14541
+                                         (plain `sitl` while another runs picks it and says so)
+  sitl --logs tlog                       no high-rate logs (docs/logs.md: ~1.1 GB/h by default)
   sitl --airframe ./my_quad.yaml         your own airframe file (may `inherit: os4`)
 
 airframes: a NAME is looked up in the directories of $SITL_PARAMS_DIR (os.pathsep-separated),
