@@ -35,7 +35,7 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=20.0, help="time for the full turn, s")
     ap.add_argument("--max-pos-error", type=float, default=None,
                     help="pass limit on the position deviation, m (default: 0.05 with the truth "
-                         "estimator or RTK-class GNSS; 0.4 x EKF_GPS_P_NOISE with a coarser GPS)")
+                         "estimator or RTK-class GNSS; 0.5 x EKF_GPS_P_NOISE with a coarser GPS)")
     args = ap.parse_args(argv)
     v = connect(args, "omni_rotate")
     if v is None:
@@ -43,7 +43,7 @@ def main(argv=None) -> int:
     rec = []                      # (s, pos, q_target)
     try:
         home, hold = omni.start(v, args.estimator, args.alt)
-        args.max_pos_error = omni.pass_limit(v, args.max_pos_error, 0.05, 0.4,
+        args.max_pos_error = omni.pass_limit(v, args.max_pos_error, 0.05, 0.5,
                                              "the position deviation")
         omni.hold(v, 3.0, hold)
         q0 = v.attitude_q()

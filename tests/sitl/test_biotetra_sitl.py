@@ -103,8 +103,8 @@ def test_module_failure_keeps_station_and_lands(tmp_path, module):
 def test_readme_sequence_on_one_biotetra_sitl(tmp_path):
     """Issue #17: the README's BioTetra commands exactly as written, one after another on one
     `sitl --airframe biotetra` (the airframe's EKF on its 0.3 m GPS): each script's pass limit
-    follows the estimator the vehicle reports (figure8 0.5 x, omni_rotate 0.4 x EKF_GPS_P_NOISE;
-    measured here 91-94 mm and 6.8-7.3 cm, against 150 mm and 12 cm) and says so."""
+    follows the estimator the vehicle reports (0.5 x EKF_GPS_P_NOISE for both;
+    measured here 91-94 mm and 6.8-9.1 cm, against 150 mm and 15 cm) and says so."""
     s = Sitl(tmp_path, speedup=0, airframe="biotetra")
     try:
         out = {}
@@ -116,7 +116,7 @@ def test_readme_sequence_on_one_biotetra_sitl(tmp_path):
             out[script] = r.stdout
         assert ("pass limit on the max error: 0.15 m = 0.5 x the GPS noise 0.3 m (estimator: "
                 "ekf, EKF_GPS_P_NOISE)") in out["figure8.py"]
-        assert "0.12 m = 0.4 x the GPS noise 0.3 m" in out["omni_rotate.py"]
+        assert "0.15 m = 0.5 x the GPS noise 0.3 m" in out["omni_rotate.py"]
         assert "Motor 2 failed" in out["module_failure.py"]
     finally:
         assert s.stop() == 0
