@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import logging
 import math
 import signal
@@ -134,7 +135,9 @@ def main(argv=None) -> int:
         server = PhysicsServer(sim, a.host, port,
                                on_state=viewer.after_frame if viewer is not None else None)
     except OSError as exc:
-        _log.error("error: cannot bind udp %s:%s: %s", a.host, port, exc)
+        hint = ": another sitl is running here? use --instance N" \
+            if exc.errno == errno.EADDRINUSE else ""
+        _log.error("error: cannot bind udp %s:%s: %s%s", a.host, port, exc, hint)
         if viewer is not None:
             viewer.close()
         return 1
