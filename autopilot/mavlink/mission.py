@@ -7,8 +7,11 @@ wire (MAVLINK_COMPAT §1.7, §2.6, §3.3, §3.4, §4.4; details in docs/mavlink.
   (MISSION_ITEM_INT, or legacy MISSION_ITEM with float degrees) -> one atomic `store.replace()` ->
   MISSION_ACK(ACCEPTED, opaque_id = new plan id). Every item is validated on arrival; the first bad
   one ends the upload with the specific MAV_MISSION_* error and the old plan stays. A request goes
-  out again after `ITEM_TIMEOUT_S` without its item, `MAX_RETRIES` times, then the upload is given
-  up with MISSION_ACK(OPERATION_CANCELLED). One upload per plan type at a time.
+  out again every `ITEM_TIMEOUT_S` without its item; the upload is judged by progress, as
+  ArduPilot's MissionItemProtocol::update() judges it: it is given up with
+  MISSION_ACK(OPERATION_CANCELLED) only after `UPLOAD_TIMEOUT_S` without a new item, however many
+  re-requests that took (a link losing a quarter of its packets needs many). One upload per plan
+  type at a time.
 - Download is stateless: MISSION_REQUEST_LIST -> MISSION_COUNT(opaque_id); MISSION_REQUEST_INT ->
   MISSION_ITEM_INT, legacy MISSION_REQUEST -> MISSION_ITEM. ArduPilot identity: item 0 of the
   mission plan is always the current home.
@@ -36,7 +39,7 @@ from autopilot.vehicle_api import CommandResult, MavResult
 from sitl.geometry import finite as _finite
 
 ITEM_TIMEOUT_S = 0.25          # wall clock; re-request an item not received within this
-MAX_RETRIES = 5                # re-requests of one item before the upload is given up
+UPLOAD_TIMEOUT_S = 8.0         # give the upload up after this long without a new item (ArduPilot)
 DONE_MEMORY_S = 3.0            # a re-sent last item after the final ACK gets that ACK again
 SET_CURRENT_GRACE_S = 1.0      # report a just-set seq until the vehicle's status shows it
 # A transfer is one round trip per item; the loop services MAVLink at ~60 Hz, so without help
@@ -243,7 +246,8 @@ class _Upload:
     last_kind: str = REQ_INT       # type of the last request sent (retries alternate)
     next_seq: int = 0
     sent_wall: float = 0.0
-    retries: int = 0
+    progress_wall: float = 0.0     # start, or the last item that moved the upload on
+    retries: int = 0               # re-requests since the last progress (statistics)
     items: list = field(default_factory=list)
 
 
@@ -311,7 +315,7 @@ class MissionService:
             for mtype, up in list(self._uploads.items()):
                 if now - up.sent_wall < ITEM_TIMEOUT_S:
                     continue
-                if up.retries >= MAX_RETRIES:
+                if now - up.progress_wall > UPLOAD_TIMEOUT_S:
                     del self._uploads[mtype]
                     self.uploads_failed += 1
                     self._ack(up.link, up.src, CANCELLED, mtype)
@@ -442,7 +446,8 @@ class MissionService:
 
     def _start(self, ln, src, mtype, first, last, count, base, now) -> None:
         kind = self._peer_kind.get((id(ln), src))
-        up = _Upload(ln, src, mtype, first, last, count, base, kind or REQ_INT, next_seq=first)
+        up = _Upload(ln, src, mtype, first, last, count, base, kind or REQ_INT, next_seq=first,
+                     progress_wall=now)
         self._uploads[mtype] = up
         self._request(up, now)
 
@@ -461,8 +466,7 @@ class MissionService:
                 self._ack(ln, src, d.result, mtype, d.opaque)    # our final ACK was lost
             return
         legacy = m.get_type() == "MISSION_ITEM"
-        if seq != up.next_seq:
-            up.retries = 0                                       # the GCS is alive
+        if seq != up.next_seq:                                   # no progress (ArduPilot)
             if up.first <= seq < up.next_seq:                    # re-sent: idempotent
                 if seq == up.next_seq - 1:
                     self._request(up, now)                       # it missed our request
@@ -486,6 +490,7 @@ class MissionService:
         up.items.append(item)
         up.next_seq += 1
         up.retries = 0
+        up.progress_wall = now
         if up.next_seq <= up.last:
             self._request(up, now)
             return
@@ -610,4 +615,4 @@ class MissionService:
 
 
 __all__ = ["MissionService", "MissionAckExt", "MissionCountExt", "MissionCurrentExt",
-           "item_from_msg", "ITEM_TIMEOUT_S", "MAX_RETRIES"]
+           "item_from_msg", "ITEM_TIMEOUT_S", "UPLOAD_TIMEOUT_S"]

@@ -193,9 +193,10 @@ def upload(c, items, mtype=0, legacy=False, timeout=10.0, retry_s=0.3, skip_firs
     deadline = time.monotonic() + timeout
     last_tx = time.monotonic()
     last_item = None
+    poll = min(0.02, retry_s / 2)
     while time.monotonic() < deadline:
         m = c.recv_match(type=["MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"],
-                         blocking=True, timeout=0.02)
+                         blocking=True, timeout=poll)
         now = time.monotonic()
         if m is None or m.mission_type != mtype:
             if now - last_tx > retry_s:                   # nothing new: repeat ourselves
@@ -227,10 +228,11 @@ def download(c, mtype=0, legacy=False, timeout=10.0, retry_s=0.3):
     """Download a plan; returns (MISSION_COUNT, [items]) or (None, partial) on timeout."""
     deadline = time.monotonic() + timeout
     count = None
+    poll = min(0.02, retry_s / 2)
     c.mav.mission_request_list_send(SYSID, 1, mtype)
     last_tx = time.monotonic()
     while count is None and time.monotonic() < deadline:
-        count = c.recv_match(type="MISSION_COUNT", blocking=True, timeout=0.02)
+        count = c.recv_match(type="MISSION_COUNT", blocking=True, timeout=poll)
         if count is not None and count.mission_type != mtype:
             count = None
         if count is None and time.monotonic() - last_tx > retry_s:
@@ -246,7 +248,7 @@ def download(c, mtype=0, legacy=False, timeout=10.0, retry_s=0.3):
         send(SYSID, 1, seq, mtype)
         last_tx = time.monotonic()
     while seq < count.count and time.monotonic() < deadline:
-        m = c.recv_match(type=want_type, blocking=True, timeout=0.02)
+        m = c.recv_match(type=want_type, blocking=True, timeout=poll)
         if m is not None and m.mission_type == mtype and m.seq == seq:
             items[seq] = m
             seq += 1

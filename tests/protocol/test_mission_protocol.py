@@ -8,7 +8,8 @@ import time
 
 import pytest
 
-from autopilot.mavlink.mission import ITEM_TIMEOUT_S, MAX_RETRIES
+import autopilot.mavlink.mission as mission_mod
+from autopilot.mavlink.mission import ITEM_TIMEOUT_S
 from autopilot.mission.store import MAX_ITEMS
 from test_mission_helpers import mc, mh  # noqa: F401  (fixtures)
 from test_mission_helpers import (M, NAN, SYSID, download, drain, gcs_client, item_msg,
@@ -307,7 +308,10 @@ def test_retry_after_dropped_item(mc, mh):
         assert ITEM_TIMEOUT_S * 0.8 <= b - a <= ITEM_TIMEOUT_S + 0.25
 
 
-def test_give_up_after_retries(mc, mh):
+def test_give_up_after_no_progress(mc, mh, monkeypatch):
+    """Judged by progress (ArduPilot: 8 s without a new item); the timeout is shortened here."""
+    assert mission_mod.UPLOAD_TIMEOUT_S == 8.0                       # ArduPilot's upload_timeout_ms
+    monkeypatch.setattr(mission_mod, "UPLOAD_TIMEOUT_S", 1.5)
     upload(mc, sample_rally(), 2)
     before = mh.store.items(2)
     mc.mav.mission_count_send(SYSID, 1, 3, 2)
@@ -324,13 +328,45 @@ def test_give_up_after_retries(mc, mh):
         reqs.append(m)
     dt = time.monotonic() - t0
     assert ack.type == M.MAV_MISSION_OPERATION_CANCELLED and ack.mission_type == 2
-    assert len(reqs) == 1 + MAX_RETRIES and all(r.seq == 0 for r in reqs)
+    # re-requested every ITEM_TIMEOUT_S until the no-progress timeout
+    n = int(1.5 / ITEM_TIMEOUT_S)
+    assert n - 1 <= len(reqs) <= n + 2 and all(r.seq == 0 for r in reqs), len(reqs)
     # the request kind alternates while the peer's flavour is unknown (legacy-only scripts)
     assert {r.get_type() for r in reqs} == {"MISSION_REQUEST_INT", "MISSION_REQUEST"}
-    span = (MAX_RETRIES + 1) * ITEM_TIMEOUT_S
-    assert span * 0.8 <= dt <= span + 0.6
+    assert 1.5 <= dt <= 1.5 + ITEM_TIMEOUT_S + 0.6
     assert mh.store.items(2) == before
     assert mh.gcs.mission_protocol.uploads_failed >= 1
+
+
+def test_slow_upload_with_progress_is_not_cancelled(mc, mh, monkeypatch):
+    """Total time far beyond the timeout, each item within it: completes. A re-sent old item is
+    not progress: only a new one restarts the clock."""
+    monkeypatch.setattr(mission_mod, "UPLOAD_TIMEOUT_S", 1.0)
+    items = sample_mission(4)
+    mc.mav.mission_count_send(SYSID, 1, 4, 0)
+    t0 = time.monotonic()
+    for seq in range(4):
+        req = mc.recv_match(type="MISSION_REQUEST_INT", blocking=True, timeout=2,
+                            condition=f"MISSION_REQUEST_INT.seq=={seq}")
+        assert req is not None
+        time.sleep(0.7)                       # re-requests of `seq` meanwhile: ignored
+        mc.mav.send(item_msg(items[seq]))
+    ack = wait_ack(mc, 0)
+    assert ack is not None and ack.type == M.MAV_MISSION_ACCEPTED
+    assert time.monotonic() - t0 > 2.5 and mh.store.count(0) == 4
+    # no progress: re-sending item 0 again and again does not keep the upload alive
+    mc.mav.mission_count_send(SYSID, 1, 4, 0)
+    assert mc.recv_match(type="MISSION_REQUEST_INT", blocking=True, timeout=2).seq == 0
+    mc.mav.send(item_msg(items[0]))
+    t1 = time.monotonic()
+    ack = None
+    while ack is None and time.monotonic() - t1 < 3:
+        mc.mav.send(item_msg(items[0]))
+        ack = wait_ack(mc, 0, timeout=0.2)
+        while ack is not None and ack.type == M.MAV_MISSION_INVALID_SEQUENCE:
+            ack = wait_ack(mc, 0, timeout=0.05)
+    assert ack is not None and ack.type == M.MAV_MISSION_OPERATION_CANCELLED
+    assert 0.9 <= time.monotonic() - t1 <= 1.0 + ITEM_TIMEOUT_S + 0.6
 
 
 def test_gcs_cancels_mid_transfer(mc, mh):
