@@ -25,6 +25,7 @@ from autopilot.mavlink.mission import MissionService
 from autopilot.mavlink.params import ParamService
 from autopilot.mavlink.streams import LinkStreams
 from autopilot.mavlink.telemetry import BUILDERS, Identity, heartbeat, statustext_chunks
+from autopilot.mavlink.textlimit import TextLimiter
 from autopilot.mission.store import MissionStore
 from autopilot.vehicle_api import VehicleCapabilities
 
@@ -64,6 +65,7 @@ class GcsService:
         self._home_sent = None           # the home last pushed (ArduPilot sends MSG_HOME on set)
         self._texts: list = []          # (message, link or None = all)
         self._text_id = 0
+        self.text_limiter = TextLimiter()   # every STATUSTEXT, whoever asks (textlimit.py)
         self.errors = 0
         self.rejected_targets = 0
         self.last_error: str = ""
@@ -131,14 +133,22 @@ class GcsService:
         except Exception as exc:
             self._fail(exc, None)
 
-    def statustext(self, severity: int, text: str, link=None) -> None:
-        """Queue STATUSTEXT to all links (or one); text > 50 chars goes out in chunks."""
+    def statustext(self, severity: int, text: str, link=None) -> bool:
+        """Queue STATUSTEXT to all links (or one); text > 50 chars goes out in chunks. Every
+        text passes the shared rate limiter (repeats and floods are suppressed and counted):
+        False when this one was suppressed."""
         try:
+            text = str(text)
+            n_chunks = 1 + max(0, len(text) - 1) // 50
+            if not self.text_limiter.allow(int(severity), text, n_chunks, self.wall()):
+                return False
             self._text_id = self._text_id % 65535 + 1
-            for msg in statustext_chunks(severity, str(text), self._text_id):
+            for msg in statustext_chunks(severity, text, self._text_id):
                 self._texts.append((msg, link))
+            return True
         except Exception as exc:
             self._fail(exc, None)
+            return False
 
     def last_gcs_heartbeat_wall(self) -> float | None:
         """Wall-clock time of the latest GCS HEARTBEAT on any link (None: never)."""
@@ -152,6 +162,10 @@ class GcsService:
 
     # -- sending -------------------------------------------------------------------------------
     def _send_due(self, status, now: float) -> None:
+        note = self.text_limiter.report(now)
+        if note is not None:
+            for msg in statustext_chunks(M.MAV_SEVERITY_INFO, note, 0):
+                self._texts.append((msg, None))
         if self._texts:          # first: the text saying why goes before the HEARTBEAT showing it
             texts, self._texts = self._texts, []
             for msg, link in texts:

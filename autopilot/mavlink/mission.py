@@ -313,12 +313,12 @@ class MissionService:
         """Every GcsService.service(): retries/timeouts, ITEM_REACHED, MISSION_CURRENT on change."""
         if self._uploads:
             for mtype, up in list(self._uploads.items()):
-                if now - up.sent_wall < ITEM_TIMEOUT_S:
-                    continue
-                if now - up.progress_wall > UPLOAD_TIMEOUT_S:
-                    del self._uploads[mtype]
-                    self.uploads_failed += 1
+                if now - up.progress_wall > UPLOAD_TIMEOUT_S:     # first: re-sent old items
+                    del self._uploads[mtype]                      # (which re-request at once)
+                    self.uploads_failed += 1                      # must not keep it alive
                     self._ack(up.link, up.src, CANCELLED, mtype)
+                    continue
+                if now - up.sent_wall < ITEM_TIMEOUT_S:
                     continue
                 up.retries += 1
                 # alternate: legacy-only scripts ignore REQUEST_INT, strict ones the legacy one

@@ -140,7 +140,7 @@ class ParamStore:
             return False, f"{name}: not a number"
         m = self._meta[name]
         if not math.isfinite(v):
-            return False, f"{name}: value must be finite"
+            return False, f"{name}: value must be finite, got {v}"
         if m.is_int and abs(v - round(v)) > 1e-6:
             return False, f"{name}: {m.type} parameter needs an integer, got {v:g}"
         if not (m.min - 1e-9 * max(1.0, abs(m.min)) <= v <= m.max + 1e-9 * max(1.0, abs(m.max))):

@@ -152,3 +152,56 @@ def test_manual_control(client, harness):
     time.sleep(0.2)
     calls = harness.vehicle.called("manual_control")
     assert calls == [("manual_control", 0.5, -1.0, 0.75, 1.0)]
+
+
+def test_flood_of_bad_requests_every_one_answered_texts_bounded(client, harness):
+    """Every bad PARAM_SET / command / mission request gets its protocol answer; the STATUSTEXTs
+    they cause are bounded by the shared limiter (autopilot/mavlink/textlimit.py)."""
+    import time
+    from autopilot.mavlink import textlimit
+    c = client
+    n = 600
+    want = {"PARAM_ERROR": 0, "PARAM_VALUE": 0, "COMMAND_ACK": 0, "MISSION_ACK": 0}
+    got = dict.fromkeys(want, 0)
+    texts = 0
+    t0 = time.monotonic()
+
+    def pump(timeout):
+        nonlocal texts
+        end = time.monotonic() + timeout
+        while True:
+            m = c.recv_match(blocking=True, timeout=max(0.0, end - time.monotonic()))
+            if m is None:
+                return
+            t = m.get_type()
+            if t == "STATUSTEXT":
+                texts += 1
+            elif t in got:
+                got[t] += 1
+
+    for i in range(n):
+        k = i % 4
+        if k == 0:
+            c.mav.param_set_send(SYSID, 1, f"NOPE{i}".encode(), 1.0, M.MAV_PARAM_TYPE_REAL32)
+            want["PARAM_ERROR"] += 1
+        elif k == 1:
+            c.mav.param_set_send(SYSID, 1, b"WPNAV_SPEED", 1e6 + i, M.MAV_PARAM_TYPE_REAL32)
+            want["PARAM_VALUE"] += 1
+        elif k == 2:
+            c.mav.command_long_send(SYSID, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 5 + i, 0, 0, 0,
+                                    0, 0, 0)
+            want["COMMAND_ACK"] += 1
+        else:
+            c.mav.mission_count_send(SYSID, 1, 3, 9)         # no such plan type
+            want["MISSION_ACK"] += 1
+        if i % 20 == 19:
+            pump(0.002)
+    pump(1.0)
+    dt = time.monotonic() - t0
+    assert got == want, (got, want)
+    bound = 2 * textlimit.BURST + 2 * textlimit.RATE_PER_S * dt + dt / textlimit.REPORT_S + 1
+    print(f"\nflood: {n} bad requests in {dt:.2f} s, {sum(got.values())} answers, "
+          f"{texts} STATUSTEXT (bound {bound:.0f}), limiter {harness.gcs.text_limiter.suppressed} "
+          "suppressed")
+    assert 0 < texts <= bound
+    assert harness.gcs.errors == 0, harness.gcs.last_error
