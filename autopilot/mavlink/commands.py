@@ -333,9 +333,9 @@ class CommandDispatcher:
     def _reboot(self, c: Cmd, status, link) -> Outcome:
         """p1 = 1: restart the autopilot (the simulation keeps running); 0: nothing."""
         p1 = c.p[0]
-        if not _finite(p1) or int(p1) == 0:
+        if not _finite(p1) or p1 == 0:
             return Outcome(MavResult.ACCEPTED)
-        if int(p1) != 1:
+        if p1 != 1:                                   # 1.5 is not "reboot" (ArduPilot: == 1)
             return Outcome(MavResult.UNSUPPORTED, "Reboot: only p1 = 1 (reboot) is supported")
         if status.armed:
             return Outcome(MavResult.DENIED, "Reboot: disarm first")

@@ -338,12 +338,17 @@ class GcsService:
         if len(key) != 32:
             return
         link_id = self.links.index(ln)
-        if not any(key) and m.initial_timestamp == 0:
+        ts = int(m.initial_timestamp)
+        if not any(key) and ts == 0:
             ln.set_signing(None, 0, link_id)
             self.signing_store.set(ln.url, None)
             self.statustext(M.MAV_SEVERITY_INFO, f"Signing disabled on link {link_id}", ln)
             return
-        ln.set_signing(key, max(int(m.initial_timestamp), signing.now_timestamp()), link_id)
+        why = signing.setup_problem(key, ts)
+        if why:                                   # SETUP_SIGNING has no ACK: say why, once
+            self.statustext(M.MAV_SEVERITY_WARNING, f"Signing: {why}", ln)
+            return
+        ln.set_signing(key, max(ts, signing.now_timestamp()), link_id)
         self.signing_store.set(ln.url, key)
         self.statustext(M.MAV_SEVERITY_INFO, f"Signing enabled on link {link_id}", ln)
 

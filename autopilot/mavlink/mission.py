@@ -204,8 +204,8 @@ def item_from_msg(m, mtype: int, count: int, legacy: bool,
             return INVALID_PARAMS[4], None
         if positional and abs(y) > LON_E7:
             return INVALID_PARAMS[5], None
-    if positional and cmd not in Z_UNUSED and not math.isfinite(z):
-        return INVALID_PARAMS[6], None
+    if math.isinf(z) or (positional and cmd not in Z_UNUSED and not math.isfinite(z)):
+        return INVALID_PARAMS[6], None              # NaN z only where z is not used
     return ACCEPTED, MissionItem(int(m.seq), frame, cmd, _u(m.current, 255),
                                  _u(m.autocontinue, 255), p[0], p[1], p[2], p[3], x, y, z, mtype)
 

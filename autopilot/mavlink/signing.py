@@ -25,6 +25,23 @@ def now_timestamp(unix_now: float | None = None) -> int:
     return max(0, int((t - EPOCH_2015) * 100_000))
 
 
+MAX_TIMESTAMP = (1 << 48) - 1      # the signature's timestamp field is 48 bits
+MAX_AHEAD_S = 366 * 86400         # an initial timestamp further ahead of our clock is refused
+
+
+def setup_problem(key: bytes, initial_timestamp: int, unix_now: float | None = None) -> str:
+    """Why a SETUP_SIGNING (not the all-zero "off") is refused, or "" to accept it. An all-zero
+    key with a timestamp is no key; a timestamp beyond 48 bits or a year ahead would make our
+    own packets overflow or every honest packet look like a replay (locking the link)."""
+    if not any(key):
+        return "all-zero key refused (all-zero key and timestamp turn signing off)"
+    if not 0 <= initial_timestamp <= MAX_TIMESTAMP:
+        return f"timestamp out of range ({initial_timestamp})"
+    if initial_timestamp > now_timestamp(unix_now) + MAX_AHEAD_S * 100_000:
+        return "timestamp too far in the future"
+    return ""
+
+
 def allow_unsigned(_mav, msg_id: int) -> bool:
     return msg_id in UNSIGNED_OK
 

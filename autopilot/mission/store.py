@@ -43,7 +43,9 @@ class MissionStore:
         self._listeners.append(cb)
 
     def replace(self, mission_type: int, items) -> int:
-        """Swap in a complete new plan (seq must be 0..n-1); returns its new id."""
+        """Swap in a complete new plan (seq must be 0..n-1); returns its new id. The file is
+        written (atomically) before the plan in memory changes: ValueError / OSError -> both
+        stay as they were."""
         t = MissionType(int(mission_type))
         items = tuple(items)
         for i, it in enumerate(items):
@@ -51,9 +53,9 @@ class MissionStore:
                 raise ValueError(f"item {i} has seq {it.seq}")
         if len(items) > MAX_ITEMS:
             raise ValueError("too many items")
+        self._save(t, items)          # first: a failed write (OSError) leaves the old plan
         self._plans[t] = items
         self._ids[t] = mission_id(items)
-        self._save(t)
         for cb in self._listeners:
             cb(int(t))
         return self._ids[t]
@@ -64,12 +66,12 @@ class MissionStore:
     def _path(self, t: int) -> Path | None:
         return self.state_dir / FILES[MissionType(t)] if self.state_dir else None
 
-    def _save(self, t: int) -> None:
+    def _save(self, t: int, items) -> None:
         p = self._path(t)
         if p is None:
             return
         atomic_write_text(p, json.dumps({"mission_type": int(t),
-                                         "items": [it.to_dict() for it in self._plans[t]]},
+                                         "items": [it.to_dict() for it in items]},
                                         allow_nan=True))
 
     def _load(self, t: int) -> None:

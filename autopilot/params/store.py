@@ -23,6 +23,8 @@ PARAM_TYPES = {"int8": 2, "int16": 4, "int32": 6, "float": 9}
 _INT_LIMITS = {"int8": (-128, 127), "int16": (-32768, 32767), "int32": (-2**31, 2**31 - 1)}
 
 
+FLOAT32_MIN_NORMAL = 1.1754943508222875e-38
+
 # Values that describe the running process, not a setting: reset/reload leave them alone.
 RUNTIME_PARAMS = ("SYSID_THISMAV",)
 
@@ -141,6 +143,10 @@ class ParamStore:
         m = self._meta[name]
         if not math.isfinite(v):
             return False, f"{name}: value must be finite, got {v}"
+        if 0.0 < abs(v) < FLOAT32_MIN_NORMAL:
+            # no ground station means 1e-45: it is an integer sent bytewise (PX4 encoding), which
+            # the C cast would silently store as 0 (e.g. FENCE_ENABLE 1 -> 0)
+            return False, f"{name}: {v:g} is a subnormal float (a bytewise-encoded integer?)"
         if m.is_int and abs(v - round(v)) > 1e-6:
             return False, f"{name}: {m.type} parameter needs an integer, got {v:g}"
         if not (m.min - 1e-9 * max(1.0, abs(m.min)) <= v <= m.max + 1e-9 * max(1.0, abs(m.max))):
@@ -154,16 +160,23 @@ class ParamStore:
         return min(m.max, max(m.min, v))
 
     def set(self, name: str, value, persist: bool = True) -> tuple[bool, str]:
-        """Validate and store. Returns (ok, reason); on failure nothing changes."""
+        """Validate and store. Returns (ok, reason); on failure nothing changes. If saving fails
+        (OSError) the old value is put back and the error raised: memory never differs from
+        the file because of a failed write."""
         ok, why = self._check(name, value)
         if not ok:
             return False, why
         v = self._coerce(name, float(value))
-        changed = v != self._values[name]
+        old = self._values[name]
+        changed = v != old
         self._values[name] = v
         if changed:
             if persist:
-                self.save()
+                try:
+                    self.save()
+                except BaseException:         # not stored: not changed either (old value back)
+                    self._values[name] = old
+                    raise
             for cb in self._listeners:
                 cb(name, v)
         return True, ""

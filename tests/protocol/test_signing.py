@@ -67,3 +67,28 @@ def test_signing_key_persists_and_zero_key_disables(tmp_path):
 def test_corrupt_signing_file_is_ignored(tmp_path):
     (tmp_path / "signing.json").write_text("{not json")
     assert signing.SigningStore(tmp_path).keys == {}
+
+
+def test_bad_setup_signing_refused_link_stays_open(tmp_path):
+    """An all-zero key with a timestamp, a timestamp beyond 48 bits or a year ahead: refused
+    with a STATUSTEXT, nothing stored, the link still takes unsigned packets."""
+    h = Harness(["udpin:127.0.0.1:0"], tmp_path)
+    h.gcs.signing_store = signing.SigningStore(tmp_path)
+    try:
+        m = connect(h.port())
+        m.mav.heartbeat_send(6, 8, 0, 0, 0)
+        assert recv(m, ["HEARTBEAT"], 3)
+        now = signing.now_timestamp()
+        for key, ts, why in ((bytes(32), now, "all-zero key"),
+                             (KEY, 1 << 48, "out of range"),
+                             (KEY, 2 ** 64 - 1, "out of range"),
+                             (KEY, now + 400 * 86400 * 100_000, "future")):
+            m.mav.setup_signing_send(1, 1, list(key), ts)
+            st = recv(m, ["STATUSTEXT"], 2, lambda s: s.text.startswith("Signing"))
+            assert st is not None and why in st.text, (ts, st and st.text)
+            assert h.gcs.links[0].signing_key is None
+        m.mav.command_long_send(1, 1, 520, 0, 1, 0, 0, 0, 0, 0, 0)
+        assert _ack(m, 520) is not None
+        assert not (tmp_path / "signing.json").exists()
+    finally:
+        h.stop()
