@@ -18,6 +18,9 @@ MAX_RANGE_M = 200_000.0          # local tangent plane is meaningless beyond thi
 ALT_LIMITS_M = (-1000.0, 50_000.0)
 MAX_SPEED_M_S = 500.0
 MAX_ACCEL_M_S2 = 200.0
+# a yaw beyond this is a units or encoding error, not an angle (3.4e38 rad wraps to noise; at
+# 1 kHz such targets spun the vehicle off its hover point in the fuzz test)
+MAX_YAW_RAD = 100.0
 INT32_MAX = 2 ** 31 - 1
 
 AMSL_FRAMES = frozenset((M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT))
@@ -104,8 +107,8 @@ def _common_tail(msg, type_mask):
                                                        MAX_ACCEL_M_S2, "acceleration")
     yaw = None
     if not type_mask & _YAW_IGNORE:
-        if not _finite(msg.yaw):
-            raise FrameError("yaw must be finite")
+        if not _finite(msg.yaw) or abs(msg.yaw) > MAX_YAW_RAD:
+            raise FrameError("yaw must be finite" if not _finite(msg.yaw) else "yaw out of range")
         yaw = float(msg.yaw)
     yaw_rate = None
     if not type_mask & _YAW_RATE_IGNORE:

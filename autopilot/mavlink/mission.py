@@ -391,8 +391,8 @@ class MissionService:
                 return CommandResult(MavResult.DENIED, "Mission: bad item number"), []
             return self.set_current(int(seq), status)
         if command == M.MAV_CMD_MISSION_START:
-            first, last = (0 if not _finite(v) else v for v in p[:2])
-            if first != int(first) or last != int(last) or not 0 <= first <= 0xFFFF \
+            first, last = (0 if v != v else v for v in p[:2])       # NaN: default; inf: bad
+            if not _finite(first, last) or first != int(first) or last != int(last) or not 0 <= first <= 0xFFFF \
                     or not 0 <= last <= 0xFFFF:
                 return CommandResult(MavResult.DENIED, "Mission: bad start/end item"), []
             return self.vehicle.mission_start(int(first), int(last)), []
