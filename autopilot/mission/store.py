@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Callable
 
 from autopilot.mission.items import MissionItem, MissionType, mission_id
-from autopilot.params.store import atomic_write_text
+from autopilot.params.store import atomic_write_text, remove_stale_temps
 
 FILES = {MissionType.MISSION: "mission.json", MissionType.FENCE: "fence.json",
          MissionType.RALLY: "rally.json"}
@@ -27,6 +27,7 @@ class MissionStore:
         self.load_warnings: list[str] = []
         if self.state_dir:
             for t in MissionType:
+                remove_stale_temps(self._path(t))
                 self._load(t)
 
     def items(self, mission_type: int) -> tuple[MissionItem, ...]:

@@ -97,6 +97,8 @@ class ParamStore:
         self._storage = Path(storage_path) if storage_path else None
         self._listeners: list[Callable[[str, float], None]] = []
         self.load_warnings: list[str] = []
+        if self._storage:
+            remove_stale_temps(self._storage)
         if self._storage and self._storage.exists():
             self._load_file(self._storage)
 
@@ -250,6 +252,23 @@ class ParamStore:
 
     def _fmt(self, name: str, v: float) -> str:
         return str(int(v)) if self._meta[name].is_int else repr(float(v))
+
+
+def remove_stale_temps(path: Path) -> int:
+    """Delete the temp files a write of `path` killed mid-way left (`.<name>.XXXX` next to it);
+    call at start-up, before anything writes. Returns how many went."""
+    path = Path(path)
+    n = 0
+    try:
+        for tmp in path.parent.glob(f".{path.name}.*"):
+            try:
+                tmp.unlink()
+                n += 1
+            except OSError:
+                pass
+    except OSError:
+        pass
+    return n
 
 
 def atomic_write_text(path: Path, text: str) -> None:
