@@ -64,13 +64,13 @@ class TinyLossyProxy:
         self.back.close()
 
 
-def _proxy(target_port):
+def _proxy(target_port, drop=DROP):
     """The team's tests/tools/lossy_proxy.py when it is there, else the tiny one above."""
     tools = Path(__file__).resolve().parents[1] / "tools"
     if (tools / "lossy_proxy.py").exists():
         from tests.tools.lossy_proxy import LossyProxy
-        return LossyProxy(("127.0.0.1", target_port), drop=DROP, seed=1)
-    return TinyLossyProxy(target_port)
+        return LossyProxy(("127.0.0.1", target_port), drop=drop, seed=1)
+    return TinyLossyProxy(target_port, drop)
 
 
 def _dropped(proxy) -> int:
@@ -80,9 +80,11 @@ def _dropped(proxy) -> int:
     return proxy.dropped
 
 
-@pytest.fixture
-def lossy_client(harness):
-    proxy = _proxy(harness.port())
+@pytest.fixture(params=[0.25, 0.40], ids=["25pct", "40pct"])
+def lossy_client(harness, request):
+    """Both ways lossy: 25 % and 40 % of datagrams dropped (no vehicle-side timeout in either
+    transfer: the client's re-requests carry it)."""
+    proxy = _proxy(harness.port(), request.param)
     c = connect(proxy.port)
     deadline = time.monotonic() + 10
     hb = None
@@ -95,7 +97,7 @@ def lossy_client(harness):
     proxy.close()
 
 
-def test_param_list_download_completes_through_25pct_loss(lossy_client, harness):
+def test_param_list_download_completes_through_loss(lossy_client, harness):
     c, proxy = lossy_client
     t0 = time.monotonic()
     got, counts = download(c, timeout=30.0, silence=0.3)
@@ -113,7 +115,7 @@ def _ftp(c, opcode, seq, session=0, size=0, offset=0, data=b""):
     c.mav.file_transfer_protocol_send(0, SYSID, 1, list((hdr + data).ljust(251, b"\0")))
 
 
-def test_ftp_param_pck_completes_through_25pct_loss(lossy_client, harness):
+def test_ftp_param_pck_completes_through_loss(lossy_client, harness):
     """MAVProxy's strategy: retry the open, burst, re-burst when stalled, ReadFile the gaps."""
     param_ftp = pytest.importorskip("MAVProxy.modules.lib.param_ftp")
     c, proxy = lossy_client
