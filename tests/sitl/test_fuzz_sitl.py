@@ -20,7 +20,7 @@ MISSION_ACK, FTP reply); params.parm, mission/fence/rally.json are byte-identica
 parameters read back over MAVLink are unchanged; no signing key was stored; the STATUSTEXTs stay
 within the shared limiter's bound (autopilot/mavlink/textlimit.py).
 
-Knobs for a hand run: FUZZ_S (seconds of flood, default 20), FUZZ_ONLY (one generator, e.g.
+Knobs for a hand run: FUZZ_SEED (default 15), FUZZ_S (seconds of flood, default 20), FUZZ_ONLY (one generator, e.g.
 `FUZZ_ONLY=target_local`, to find which kind of message moves the vehicle).
 """
 from __future__ import annotations
@@ -45,7 +45,7 @@ pytestmark = pytest.mark.sitl
 M = mavutil.mavlink
 NAN, INF = math.nan, math.inf
 
-SEED = 15
+SEED = int(os.environ.get("FUZZ_SEED", 15))
 FUZZ_S = float(os.environ.get("FUZZ_S", 20.0))
 HOVER_BOUND_M = 1.0             # horizontal and vertical, from the hover point
 ANSWERED_MIN = 0.99             # loopback UDP under a flood may drop a reply or two
@@ -236,7 +236,7 @@ class Fuzzer:
         return "silent", M.MAVLink_command_long_message(
             (self.sysid % 254) + 1, 1, M.MAV_CMD_NAV_LAND, 0, 0, 0, 0, 0, 0, 0, 0)
 
-    def next(self):
+    def next(self, enc=None):
         r = self.rng.random()
         gens = ((0.30, self.command), (0.40, self.param), (0.48, self.param_read),
                 (0.60, self.mission), (0.72, self.ftp), (0.80, self.target_local),
@@ -249,7 +249,7 @@ class Fuzzer:
             if r < p:
                 cat, msg = g()
                 self.sent[cat] += 1
-                return msg.pack(self.enc)
+                return msg.pack(enc or self.enc)
 
     # -- garbage, from its own socket ---------------------------------------------------------
     def junk(self, valid_pool):
@@ -265,7 +265,8 @@ class Fuzzer:
             b = b[:r.randint(1, len(b) - 1)]
         elif k == 2:
             b[1] = r.randint(0, 255)                               # length byte
-        else:
+        else:                                   # broken packet, garbage, a stray STX
+            b[r.randrange(1, len(b))] ^= 0xFF
             b += bytes(r.getrandbits(8) for _ in range(r.randint(1, 40)))
             b[r.randrange(len(b))] = 0xFD
         return bytes(b)
@@ -303,7 +304,7 @@ def test_fuzz_while_hovering(sitl_factory):
     metas = load_schema()
     rng = random.Random(SEED)
     fz = Fuzzer(rng, g.sysid, sorted(metas), metas)
-    valid_pool = [fz.next() for _ in range(200)]
+    valid_pool = [fz.next(fz.junk_enc) for _ in range(200)]    # answers would go to 251
     fz.sent = dict.fromkeys(fz.sent, 0)
     vehicle_addr = next(iter(g.m.clients))             # the autopilot's udpout socket
     junk_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -330,7 +331,7 @@ def test_fuzz_while_hovering(sitl_factory):
                     continue
                 t = m.get_type()
                 if t in got:
-                    got[t] += 1
+                    got[t] += getattr(m, "target_system", 250) == 250
                 elif t == "LOCAL_POSITION_NED":
                     worst = max(worst, abs(m.x - hover[0]), abs(m.y - hover[1]),
                                 abs(m.z - hover[2]))
@@ -342,7 +343,7 @@ def test_fuzz_while_hovering(sitl_factory):
         while time.monotonic() < tail:
             m = g.m.recv_match(blocking=True, timeout=0.05)
             if m is not None and m.get_type() in got:
-                got[m.get_type()] += 1
+                got[m.get_type()] += getattr(m, "target_system", 250) == 250
     finally:
         junk_sock.close()
     assert s.running(), s.output()[-3000:]
