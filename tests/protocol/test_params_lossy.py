@@ -154,3 +154,32 @@ def test_ftp_param_pck_completes_through_loss(lossy_client, harness):
     assert len(data) == size
     pd = param_ftp.ftp_param_decode(data)
     assert pd is not None and len(pd.params) == len(harness.params)
+
+
+def test_param_writes_complete_through_loss(lossy_client, harness):
+    """PARAM_SET repeated until its PARAM_VALUE comes back (as MAVProxy/QGC retry): 20 writes,
+    every one stored once, read back over the same lossy link."""
+    c, proxy = lossy_client
+    p = harness.params
+    names = [n for n in p.names() if not p.meta(n).is_int
+             and p.meta(n).max - p.meta(n).min >= 40][:20]
+    want = {n: p.meta(n).min + 20.0 + i for i, n in enumerate(names)}
+    t0 = time.monotonic()
+    for n, v in want.items():
+        done, deadline = False, time.monotonic() + 10
+        while not done and time.monotonic() < deadline:
+            c.mav.param_set_send(SYSID, 1, n.encode(), v, M.MAV_PARAM_TYPE_REAL32)
+            end = time.monotonic() + 0.05
+            while not done and time.monotonic() < end:
+                m = c.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.01)
+                done = m is not None and m.param_id == n and abs(m.param_value - v) < 1e-3
+        assert done, n
+    dt = time.monotonic() - t0
+    for n, v in want.items():
+        assert abs(p.get(n) - v) < 1e-3
+    text = (harness.params.storage_path.read_text()
+            if harness.params.storage_path and harness.params.storage_path.exists() else "")
+    stored = {ln.split()[0] for ln in text.splitlines() if ln.strip()}
+    assert {n for n in names if want[n] != p.default(n)} <= stored, stored
+    assert _dropped(proxy) > 0
+    print(f"\n20 PARAM_SET through loss in {dt:.2f} s")
