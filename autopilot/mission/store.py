@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Callable
 
 from autopilot.mission.items import MissionItem, MissionType, mission_id
-from autopilot.params.store import atomic_write_text
+from autopilot.params.store import atomic_write_text, remove_stale_temps
 
 FILES = {MissionType.MISSION: "mission.json", MissionType.FENCE: "fence.json",
          MissionType.RALLY: "rally.json"}
@@ -27,6 +27,7 @@ class MissionStore:
         self.load_warnings: list[str] = []
         if self.state_dir:
             for t in MissionType:
+                remove_stale_temps(self._path(t))
                 self._load(t)
 
     def items(self, mission_type: int) -> tuple[MissionItem, ...]:
@@ -43,7 +44,9 @@ class MissionStore:
         self._listeners.append(cb)
 
     def replace(self, mission_type: int, items) -> int:
-        """Swap in a complete new plan (seq must be 0..n-1); returns its new id."""
+        """Swap in a complete new plan (seq must be 0..n-1); returns its new id. The file is
+        written (atomically) before the plan in memory changes: ValueError / OSError -> both
+        stay as they were."""
         t = MissionType(int(mission_type))
         items = tuple(items)
         for i, it in enumerate(items):
@@ -51,9 +54,9 @@ class MissionStore:
                 raise ValueError(f"item {i} has seq {it.seq}")
         if len(items) > MAX_ITEMS:
             raise ValueError("too many items")
+        self._save(t, items)          # first: a failed write (OSError) leaves the old plan
         self._plans[t] = items
         self._ids[t] = mission_id(items)
-        self._save(t)
         for cb in self._listeners:
             cb(int(t))
         return self._ids[t]
@@ -64,12 +67,12 @@ class MissionStore:
     def _path(self, t: int) -> Path | None:
         return self.state_dir / FILES[MissionType(t)] if self.state_dir else None
 
-    def _save(self, t: int) -> None:
+    def _save(self, t: int, items) -> None:
         p = self._path(t)
         if p is None:
             return
         atomic_write_text(p, json.dumps({"mission_type": int(t),
-                                         "items": [it.to_dict() for it in self._plans[t]]},
+                                         "items": [it.to_dict() for it in items]},
                                         allow_nan=True))
 
     def _load(self, t: int) -> None:

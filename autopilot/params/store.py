@@ -23,6 +23,8 @@ PARAM_TYPES = {"int8": 2, "int16": 4, "int32": 6, "float": 9}
 _INT_LIMITS = {"int8": (-128, 127), "int16": (-32768, 32767), "int32": (-2**31, 2**31 - 1)}
 
 
+FLOAT32_MIN_NORMAL = 1.1754943508222875e-38
+
 # Values that describe the running process, not a setting: reset/reload leave them alone.
 RUNTIME_PARAMS = ("SYSID_THISMAV",)
 
@@ -95,6 +97,8 @@ class ParamStore:
         self._storage = Path(storage_path) if storage_path else None
         self._listeners: list[Callable[[str, float], None]] = []
         self.load_warnings: list[str] = []
+        if self._storage:
+            remove_stale_temps(self._storage)
         if self._storage and self._storage.exists():
             self._load_file(self._storage)
 
@@ -140,7 +144,11 @@ class ParamStore:
             return False, f"{name}: not a number"
         m = self._meta[name]
         if not math.isfinite(v):
-            return False, f"{name}: value must be finite"
+            return False, f"{name}: value must be finite, got {v}"
+        if 0.0 < abs(v) < FLOAT32_MIN_NORMAL:
+            # no ground station means 1e-45: it is an integer sent bytewise (PX4 encoding), which
+            # the C cast would silently store as 0 (e.g. FENCE_ENABLE 1 -> 0)
+            return False, f"{name}: {v:g} is a subnormal float (a bytewise-encoded integer?)"
         if m.is_int and abs(v - round(v)) > 1e-6:
             return False, f"{name}: {m.type} parameter needs an integer, got {v:g}"
         if not (m.min - 1e-9 * max(1.0, abs(m.min)) <= v <= m.max + 1e-9 * max(1.0, abs(m.max))):
@@ -154,16 +162,23 @@ class ParamStore:
         return min(m.max, max(m.min, v))
 
     def set(self, name: str, value, persist: bool = True) -> tuple[bool, str]:
-        """Validate and store. Returns (ok, reason); on failure nothing changes."""
+        """Validate and store. Returns (ok, reason); on failure nothing changes. If saving fails
+        (OSError) the old value is put back and the error raised: memory never differs from
+        the file because of a failed write."""
         ok, why = self._check(name, value)
         if not ok:
             return False, why
         v = self._coerce(name, float(value))
-        changed = v != self._values[name]
+        old = self._values[name]
+        changed = v != old
         self._values[name] = v
         if changed:
             if persist:
-                self.save()
+                try:
+                    self.save()
+                except BaseException:         # not stored: not changed either (old value back)
+                    self._values[name] = old
+                    raise
             for cb in self._listeners:
                 cb(name, v)
         return True, ""
@@ -237,6 +252,23 @@ class ParamStore:
 
     def _fmt(self, name: str, v: float) -> str:
         return str(int(v)) if self._meta[name].is_int else repr(float(v))
+
+
+def remove_stale_temps(path: Path) -> int:
+    """Delete the temp files a write of `path` killed mid-way left (`.<name>.XXXX` next to it);
+    call at start-up, before anything writes. Returns how many went."""
+    path = Path(path)
+    n = 0
+    try:
+        for tmp in path.parent.glob(f".{path.name}.*"):
+            try:
+                tmp.unlink()
+                n += 1
+            except OSError:
+                pass
+    except OSError:
+        pass
+    return n
 
 
 def atomic_write_text(path: Path, text: str) -> None:

@@ -64,13 +64,13 @@ class TinyLossyProxy:
         self.back.close()
 
 
-def _proxy(target_port):
+def _proxy(target_port, drop=DROP):
     """The team's tests/tools/lossy_proxy.py when it is there, else the tiny one above."""
     tools = Path(__file__).resolve().parents[1] / "tools"
     if (tools / "lossy_proxy.py").exists():
         from tests.tools.lossy_proxy import LossyProxy
-        return LossyProxy(("127.0.0.1", target_port), drop=DROP, seed=1)
-    return TinyLossyProxy(target_port)
+        return LossyProxy(("127.0.0.1", target_port), drop=drop, seed=1)
+    return TinyLossyProxy(target_port, drop)
 
 
 def _dropped(proxy) -> int:
@@ -80,9 +80,11 @@ def _dropped(proxy) -> int:
     return proxy.dropped
 
 
-@pytest.fixture
-def lossy_client(harness):
-    proxy = _proxy(harness.port())
+@pytest.fixture(params=[0.25, 0.40], ids=["25pct", "40pct"])
+def lossy_client(harness, request):
+    """Both ways lossy: 25 % and 40 % of datagrams dropped (no vehicle-side timeout in either
+    transfer: the client's re-requests carry it)."""
+    proxy = _proxy(harness.port(), request.param)
     c = connect(proxy.port)
     deadline = time.monotonic() + 10
     hb = None
@@ -95,7 +97,7 @@ def lossy_client(harness):
     proxy.close()
 
 
-def test_param_list_download_completes_through_25pct_loss(lossy_client, harness):
+def test_param_list_download_completes_through_loss(lossy_client, harness):
     c, proxy = lossy_client
     t0 = time.monotonic()
     got, counts = download(c, timeout=30.0, silence=0.3)
@@ -113,7 +115,7 @@ def _ftp(c, opcode, seq, session=0, size=0, offset=0, data=b""):
     c.mav.file_transfer_protocol_send(0, SYSID, 1, list((hdr + data).ljust(251, b"\0")))
 
 
-def test_ftp_param_pck_completes_through_25pct_loss(lossy_client, harness):
+def test_ftp_param_pck_completes_through_loss(lossy_client, harness):
     """MAVProxy's strategy: retry the open, burst, re-burst when stalled, ReadFile the gaps."""
     param_ftp = pytest.importorskip("MAVProxy.modules.lib.param_ftp")
     c, proxy = lossy_client
@@ -152,3 +154,32 @@ def test_ftp_param_pck_completes_through_25pct_loss(lossy_client, harness):
     assert len(data) == size
     pd = param_ftp.ftp_param_decode(data)
     assert pd is not None and len(pd.params) == len(harness.params)
+
+
+def test_param_writes_complete_through_loss(lossy_client, harness):
+    """PARAM_SET repeated until its PARAM_VALUE comes back (as MAVProxy/QGC retry): 20 writes,
+    every one stored once, read back over the same lossy link."""
+    c, proxy = lossy_client
+    p = harness.params
+    names = [n for n in p.names() if not p.meta(n).is_int
+             and p.meta(n).max - p.meta(n).min >= 40][:20]
+    want = {n: p.meta(n).min + 20.0 + i for i, n in enumerate(names)}
+    t0 = time.monotonic()
+    for n, v in want.items():
+        done, deadline = False, time.monotonic() + 10
+        while not done and time.monotonic() < deadline:
+            c.mav.param_set_send(SYSID, 1, n.encode(), v, M.MAV_PARAM_TYPE_REAL32)
+            end = time.monotonic() + 0.05
+            while not done and time.monotonic() < end:
+                m = c.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.01)
+                done = m is not None and m.param_id == n and abs(m.param_value - v) < 1e-3
+        assert done, n
+    dt = time.monotonic() - t0
+    for n, v in want.items():
+        assert abs(p.get(n) - v) < 1e-3
+    text = (harness.params.storage_path.read_text()
+            if harness.params.storage_path and harness.params.storage_path.exists() else "")
+    stored = {ln.split()[0] for ln in text.splitlines() if ln.strip()}
+    assert {n for n in names if want[n] != p.default(n)} <= stored, stored
+    assert _dropped(proxy) > 0
+    print(f"\n20 PARAM_SET through loss in {dt:.2f} s")
