@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from gcs_scripts.client import Vehicle, WaitTimeout
+from gcs_scripts.client import M, Vehicle, WaitTimeout  # noqa: F401  (M: re-exported to the tests)
 from sitl.pytest_plugin import pytest_runtest_makereport, sitl_vehicle, sitl_vehicle_factory  # noqa: F401
 from sitl.testing import REPO, SitlProcess, free_udp_port, next_instance
 
