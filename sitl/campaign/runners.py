@@ -152,9 +152,12 @@ def _run_sitl(camp: Campaign, scn: dict, adir: Path, attempt: int) -> dict:
                     script.wait(5)
                 out = sitl.output()
                 connected = "vehicle sysid" in (adir / "script.log").read_text()
-                if "cannot bind" in out or "Address already in use" in out:
+                # simbridge's bind error, or the launcher's own check of the slot's ports
+                busy = next((k for k in ("cannot bind", "is in use", "Address already in use")
+                             if k in out), None)
+                if busy is not None:
                     raise InfraError(f"port clash on instance {slot.instance}: "
-                                     f"{_last_line(out, 'cannot bind')}")
+                                     f"{_last_line(out, busy)}")
                 if sitl.proc.returncode == 2:            # usage / airframe / argument error
                     raise SetupError(f"sitl refused the scenario: {_last_line(out, 'error')}")
                 if not connected:

@@ -122,7 +122,8 @@ def test_infra_error_is_retried_and_a_vehicle_failure_is_a_result(tmp_path, monk
     assert run(flight(name="retry"), tmp_path / "a", backend="inline") == 0
     (r,) = rows(tmp_path / "a")
     assert r["status"] == "ok" and r["attempts"] == 2, r
-    assert "port clash" in r["attempt_errors"][0] and "cannot bind" in r["attempt_errors"][0]
+    err = r["attempt_errors"][0]
+    assert "port clash" in err and ("cannot bind" in err or "is in use" in err), err
     monkeypatch.delenv(INJECT_ENV)
     # 1 mm hover tolerance: the flight completes but misses it, the script exits 1
     assert run(flight(name="miss", tol=0.001), tmp_path / "b", backend="inline",
