@@ -74,6 +74,8 @@ class Simulator:
         self._drag = tuple(sum(c.drag_coeff_n_s2_m2()[i] for c in self._comps) for i in range(3))
         self.normals = NormalStream(seed)
         n = self.normals
+        for c in self._comps:
+            c.normals = n                # components' sensor noise (encoders): the one stream
         self.wind = Wind(wind or WindConfig(), n)
         s = airframe.sensors
         self.imu, self.baro = Imu(s, n), Baro(s, n)
@@ -107,11 +109,12 @@ class Simulator:
         self.faults.clear()
 
     def set_state(self, pos_ned=None, vel_ned=None, quat=None, omega_frd=None,
-                  rotor_speeds=None, servo_angles=None) -> None:
+                  rotor_speeds=None, servo_angles=None, joint_angles=None) -> None:
         """Place the vehicle (tests, scenarios); unspecified parts keep their value.
         `rotor_speeds` [rad/s] in rotor order; `servo_angles` [rad] in servo order (every hinge
         axis by ascending channel, sitl.components.servo_axes; BioTetra: alpha_1..n,
-        beta_1..n) puts the joints there at rest and makes that the servo target."""
+        beta_1..n) puts the joints there at rest and makes that the servo target;
+        `joint_angles` [rad] (arm joints, link order) puts the arm there at rest."""
         d = self.data
         if pos_ned is not None:
             d.qpos[0:3] = pos_ned
@@ -122,7 +125,8 @@ class Simulator:
         if omega_frd is not None:
             d.qvel[3:6] = omega_frd
         given = {k: v for k, v in (("rotor_speeds", rotor_speeds),
-                                   ("servo_angles", servo_angles)) if v is not None}
+                                   ("servo_angles", servo_angles),
+                                   ("joint_angles", joint_angles)) if v is not None}
         for c in self._comps:
             c.place(d, given)
         if given:

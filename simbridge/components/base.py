@@ -21,7 +21,8 @@ One class per airframe component kind (sitl/components), registered with `@physi
                                          air-relative velocity in body axes (u, v, w) = R^T (v - wind)
     drag_coeff_n_s2_m2() -> (cx, cy, cz) quadratic body-axis drag at the CoM, F = -c v|v| with
                                          the air-relative body velocity; the loop applies the sum
-    measured(qp) -> dict                 its JSON state keys ("rpm", "servos", ...)
+    measured(qp) -> dict                 its JSON state keys ("rpm", "servos", "joints", ...); noise
+                                         from `self.normals` (the run's seeded NormalStream)
     power_w() -> float                   electrical load for the battery model
 """
 from __future__ import annotations
@@ -61,6 +62,7 @@ class PhysicsComponent:
     has_substep: bool = True         # substep is called at all
     has_plan: bool = False           # frame_plan returns rows
     has_wrench: bool = True          # substep returns a wrench (False: it returns None)
+    normals = None                   # the run's NormalStream (set by the Simulator): sensor noise
 
     @staticmethod
     def present(af) -> bool:

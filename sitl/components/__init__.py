@@ -3,7 +3,7 @@ registered in the open table `KINDS` (sitl/components/registry.py). Shared by bo
 simbridge builds its physics from them, the autopilot its allocation.
 
 Registration order is parse order (a kind may read the kinds before it):
-hinges, rotor_models, rotors, body, battery, sensors. A new kind is one new module imported
+hinges, rotor_models, rotors, body, battery, sensors, arm. A new kind is one new module imported
 here (docs/simbridge.md, sitl/params/airframes/README.md).
 """
 from sitl.components.source import AirframeError, Section, YMap, deep_merge, load_yaml
@@ -14,8 +14,10 @@ from sitl.components.rotors import Rotor, RotorModel                 # noqa: F40
 from sitl.components.body import BodyModel                            # noqa: F401
 from sitl.components.battery import BatteryModel                      # noqa: F401
 from sitl.components.sensors import SENSOR_KEYS                       # noqa: F401
+from sitl.components.arm import Arm, ArmJoint, ArmLink, TorquePwm      # noqa: F401
 
 __all__ = ["AirframeError", "Section", "YMap", "deep_merge", "load_yaml", "KINDS",
            "ComponentKind", "component", "Rotor", "RotorModel", "Hinge", "HingeAxis", "PwmMap",
            "ServoRef", "ServoSpec", "hinge_angles", "rotor_poses", "rot_about", "servo_axes",
-           "wrap_pi", "BodyModel", "BatteryModel", "SENSOR_KEYS"]
+           "wrap_pi", "BodyModel", "BatteryModel", "SENSOR_KEYS", "Arm", "ArmJoint", "ArmLink",
+           "TorquePwm"]
