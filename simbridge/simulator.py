@@ -133,6 +133,13 @@ class Simulator:
             raise ValueError(f"{self.af.name} has nothing to take {sorted(given)}")
         mujoco.mj_forward(self.model, d)
 
+    def com_ned_m(self) -> list[float]:
+        """The whole vehicle's CoM now (NED, truth): the body origin of a rigid airframe, moved
+        by an arm's links (tests; not on the hot path: it recomputes MuJoCo's kinematics)."""
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_comPos(self.model, self.data)
+        return self.data.subtree_com[1].tolist()
+
     @property
     def time_s(self) -> float:
         return self.data.time

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sitl.airframe import Airframe
-from sitl.components import PwmMap, ServoSpec
+from sitl.components import PwmMap, ServoSpec, TorquePwm
 
 
 @dataclass(frozen=True)
@@ -56,11 +56,22 @@ class HingeSpec:
 
 
 @dataclass(frozen=True)
+class JointSpec:
+    """An arm joint's torque motor: not in B (the joints act inside the vehicle); the allocator
+    passes the controller's joint torque through, clamped to the stall torque, to `channel`."""
+    name: str
+    channel: int
+    torque_limit_nm: float
+    pwm: TorquePwm
+
+
+@dataclass(frozen=True)
 class EffectivenessLayout:
     rotors: tuple[RotorSpec, ...]
     hinges: tuple[HingeSpec, ...]
     servo_channels: tuple[int, ...]          # by servo index
     servo_pwm: tuple[PwmMap, ...] = ()       # by servo index (angle <-> PWM)
+    joints: tuple[JointSpec, ...] = ()       # arm joint motors (sitl/components/arm.py)
 
     @property
     def hinge_of(self) -> dict[int, HingeSpec]:
@@ -134,6 +145,10 @@ def layout_of(airframe: Airframe) -> EffectivenessLayout:
             servos, axes = (index[(k, 0)],), (h.axes[0],)
         hinges.append(HingeSpec(h.name, i, h.dof, basis, servos,
                                 tuple(a.servo for a in axes), bool(h.ideal)))
+    arm = airframe.component("arm")
+    joints = () if arm is None else tuple(
+        JointSpec(k.name, k.joint.channel, k.joint.torque_limit_nm, k.joint.pwm)
+        for k in arm.links)
     return EffectivenessLayout(tuple(rotors), tuple(hinges),
                                tuple(ref.axis.channel for ref in servo_refs),
-                               tuple(ref.axis.pwm for ref in servo_refs))
+                               tuple(ref.axis.pwm for ref in servo_refs), joints)

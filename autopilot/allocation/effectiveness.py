@@ -18,7 +18,9 @@ all six). Per frame:
        (seed 000 eq. 22-24 with priorities).
   3. Per rotor: W = sqrt(v) (fixed) or the hinge's recovery (`hinged_rotor.py`, eq. 16) and
      W = sqrt(f / b) (eq. 3); failed rotors at spin-arm idle.
-  4. One `OutputMapper` makes the servo-packet channels.
+  4. Arm joints (airframes with an arm): the wrench's joint torques pass through, each clamped
+     to its motor's stall torque (0 N m when the motors are not running).
+  5. One `OutputMapper` makes the servo-packet channels.
 The achieved fraction per axis, saturation, thrust and failures go out in `AllocatorStatus`.
 """
 from __future__ import annotations
@@ -66,6 +68,8 @@ class EffectivenessAllocator:
         self.rotor_max_speed = tuple(r.max_speed_rad_s for r in lay.rotors)
         self.k1 = tuple(r.thrust_coeff_b for r in lay.rotors)
         self.mapper = OutputMapper(lay)
+        self.joint_limits = tuple(j.torque_limit_nm for j in lay.joints)
+        self._joint_zero = (0.0,) * len(lay.joints)
         self._all = range(self.n)
         self._pct = 100.0 / self.rotor_max_speed[0] if len(set(self.rotor_max_speed)) == 1 \
             else None
@@ -376,7 +380,9 @@ class EffectivenessAllocator:
         else:
             w, achieved, sat = self._allocate_generic(wrench)
             servos = self._servo_angles()
-        out = ActuatorCommand(wrench.time_s, w, self.mapper.pwm(w, servos), servos)
+        joints = self._joint_torques(wrench.joint_torque_nm)
+        out = ActuatorCommand(wrench.time_s, w, self.mapper.pwm(w, servos, joints), servos,
+                              joints)
         return out, AllocatorStatus(wrench.time_s, sat, achieved, thrust, self._throttle_pct(w),
                                     self._failed, fb.detected, fb.suspected)
 
@@ -426,6 +432,15 @@ class EffectivenessAllocator:
         sat = k_f < 0.999 or k_t < 0.999 or clamped
         return tuple(w_cmd), (k_f, k_f, k_f, k_t, k_t, k_t), sat
 
+    def _joint_torques(self, tau) -> tuple[float, ...]:
+        """The controller's joint torques clamped to each motor's stall torque (missing: 0)."""
+        lim = self.joint_limits
+        if not lim:
+            return ()
+        n = len(tau)
+        return tuple(min(m, max(-m, float(tau[k]))) if k < n else 0.0
+                     for k, m in enumerate(lim))
+
     def _take_servo_feedback(self, s) -> None:
         if len(s) < self.n_servos:
             return
@@ -456,7 +471,9 @@ class EffectivenessAllocator:
         self._last_t = None
         w = self.w_arm_i if armed else (0.0,) * self.n
         servos = self._servo_angles() if self._hinges else ()
-        out = ActuatorCommand(time_s, tuple(w), self.mapper.pwm(w, servos), servos)
+        joints = self._joint_zero
+        out = ActuatorCommand(time_s, tuple(w), self.mapper.pwm(w, servos, joints), servos,
+                              joints)
         fb_det = fb.detected if fb is not None else _EMPTY
         return out, AllocatorStatus(time_s, False, (1.0,) * 6, 0.0, self._throttle_pct(w),
                                     self._failed, fb_det, _EMPTY)

@@ -2,6 +2,7 @@
 
     frame  = physics.exchange(out)                 # actuator frame N out, state N in (lockstep)
     est    = estimator.update(frame)               # truth, EKF or complementary filter
+    est    = com.update(est, frame)                # the base -> the system CoM (arm airframes)
     sp     = commander.update(frame, est, ...)     # arming, modes, take-off/landing -> setpoint
     phase  = phase.update(est, sp)                 # FlightPhase (multicopters: HOVER)
     fb     = monitor.update(frame, out, told, ..)  # rotor-speed feedback -> failed rotors
@@ -35,6 +36,7 @@ from autopilot.commander.commander import Commander
 from autopilot.commander.full_pose import body_rates_from_euler
 from autopilot.control.full_pose import FullPoseController, full_pose_config_from_params
 from autopilot.control.os4_controller import Os4Controller, os4_config_from_params
+from autopilot.estimation.com_reference import make_com_reference
 from autopilot.estimation.truth import TruthEstimator
 from autopilot.mission.store import MissionStore
 from autopilot.params.store import ParamStore, load_schema
@@ -111,6 +113,7 @@ class Autopilot:
         self.params = ParamStore(load_schema(), airframe.parameters, storage)
         self.params.set("SYSID_THISMAV", opts.sysid, persist=False)
         self.estimator = make_estimator(self.params, origin)
+        self.com = make_com_reference(airframe)
         ctl_cls, ctl_cfg = CONTROLLERS[airframe.controller]
         self.controller = ctl_cls(airframe, ctl_cfg(self.params))
         self.allocator = ALLOCATORS[airframe.allocator](airframe)
@@ -215,7 +218,7 @@ class Autopilot:
     def step(self, frame: SensorFrame) -> ActuatorCommand:
         """The pipeline for one lockstep frame (see module docstring)."""
         cm = self.commander
-        est = self.estimator.update(frame)
+        est = self.com.update(self.estimator.update(frame), frame)   # base -> system CoM
         sp = cm.update(frame, est, self.estimator.health(), self.status.thrust_n,
                        1.0 / self.frame_rate)
         phase = self.phase.update(est, sp)

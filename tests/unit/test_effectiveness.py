@@ -254,12 +254,13 @@ def _airframe_names():
 @pytest.mark.parametrize("name", _airframe_names())
 def test_every_airframe_takes_off_and_holds_position(name):
     """The contract of the pipeline on every airframe file: GUIDED take-off to 2 m, then a 5 s
-    hover within 5 cm of the target, truth estimator, one process."""
+    hover of the vehicle's true CoM (the body origin; with an arm, the system CoM that position
+    targets mean) within 5 cm of the target, truth estimator, one process."""
     L = OfflineLoop(load_airframe(name), params={"AHRS_EKF_TYPE": 10})
     L.run_for(0.5)
     L.guided_takeoff(2.0, 6.0)
     c = L.commander
     target = (c.home_ned[0], c.home_ned[1], c.home_ned[2] - 2.0)
     err = []
-    L.run_for(5.0, lambda f, _: err.append(math.dist(f.pos_ned_m, target)))
+    L.run_for(5.0, lambda f, lp: err.append(math.dist(lp.sim.com_ned_m(), target)))
     assert max(err) < 0.05

@@ -61,6 +61,12 @@ class ArmModelParams:
         return replace(self, m1=self.m1 * k, m2=self.m2 * k,
                        J1=tuple(j * k for j in self.J1), J2=tuple(j * k for j in self.J2))
 
+    @classmethod
+    def from_airframe(cls, af) -> "ArmModelParams":
+        """The parameters of an airframe's `arm` section (params_from_airframe.py, arm-plant)."""
+        from autopilot.control.hexarm.params_from_airframe import arm_model_params
+        return arm_model_params(af)
+
     def virtual_lengths(self) -> tuple[float, float]:
         """CoM-relative link lengths L1, L2 (notes 1.8): pt - p_c = s m0/m + L1 u1 + L2 u12."""
         m = self.m
