@@ -53,6 +53,12 @@ class SensorFrame:
     # tilt servos' measured angles (smart-servo feedback), JSON key "servos":
     # alpha_1..alpha_n then beta_1..beta_n [rad], continuous (not wrapped); () without tilt servos
     servo_angle_rad: tuple[float, ...] = ()
+    # arm joint encoders, JSON key "joints" {"angle", "rate", "torque"} (airframes with an arm):
+    # seed 001's r (0 hanging straight down, positive r1 swings the arm aft), its rate, and the
+    # torque the joint motors applied; () without an arm
+    joint_angle_rad: tuple[float, ...] = ()
+    joint_rate_rad_s: tuple[float, ...] = ()
+    joint_torque_nm: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,6 +71,10 @@ class Estimate:
     accel_ned_m_s2: Vec3 = (0.0, 0.0, 0.0)   # kinematic acceleration estimate (gravity removed)
     valid_attitude: bool = True
     valid_position: bool = True
+    # airframes with an arm: the joints (encoders), and pos/vel above are the SYSTEM CoM (seed 001
+    # eq. 5-8: x = x0 + R p_c(r)), q/omega the base's (autopilot/estimation/com_reference.py)
+    joint_angle_rad: tuple[float, ...] = ()
+    joint_rate_rad_s: tuple[float, ...] = ()
 
 
 class SetpointKind(IntEnum):
@@ -72,6 +82,23 @@ class SetpointKind(IntEnum):
     ATTITUDE = 1      # attitude + collective thrust (STABILIZE)
     ATTITUDE_ALT = 2  # attitude + climb-rate/altitude (ALT_HOLD)
     POSITION = 3      # position (+ optional velocity/accel feed-forward) and yaw
+
+
+class ArmTargetKind(IntEnum):
+    NONE = 0
+    JOINTS = 1
+    TIP = 2
+
+
+@dataclass(frozen=True, slots=True)
+class ArmTarget:
+    """What the arm should reach: joint angles (rad, seed 001's r) or a tip position, either in
+    the local NED frame of LOCAL_POSITION_NED or as an offset from the CoM in body axes FRD."""
+    kind: ArmTargetKind
+    joint_rad: tuple[float, float] = (0.0, 0.0)
+    tip_ned_m: Vec3 | None = None
+    tip_frd_m: Vec3 | None = None
+    seq: int = 0                      # incremented by the commander each time a target is set
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,6 +120,7 @@ class Setpoint:
     q_ned_frd: Quat | None = None            # full-attitude target (omnidirectional airframes)
     omega_ff_frd_rad_s: Vec3 | None = None   # body-rate feed-forward with q_ned_frd (omega_d)
     force_frd_n: Vec3 | None = None          # direct body force (PX4 thrust_body): no position loop
+    arm: ArmTarget | None = None             # airframes with an arm: the arm's target
 
 
 @dataclass(frozen=True, slots=True)
@@ -101,6 +129,7 @@ class Wrench:
     time_s: float
     force_frd_n: Vec3
     torque_frd_nm: Vec3
+    joint_torque_nm: tuple[float, ...] = ()  # arm joints (airframes with an arm); () = none
 
 
 class ActuatorCommand(NamedTuple):
@@ -112,6 +141,7 @@ class ActuatorCommand(NamedTuple):
     rotor_speed_rad_s: tuple[float, ...]
     pwm_us: tuple[float, ...]
     servo_angle_rad: tuple[float, ...] = ()
+    joint_torque_nm: tuple[float, ...] = ()   # arm joint motors (clamped to their stall torque)
 
 
 class FlightPhase(IntEnum):

@@ -34,6 +34,7 @@ from autopilot.app.sensor_frame import StateLineError, parse_state
 from autopilot.commander.commander import Commander
 from autopilot.commander.full_pose import body_rates_from_euler
 from autopilot.control.full_pose import FullPoseController, full_pose_config_from_params
+from autopilot.control.hexarm.controller import HexarmController, hexarm_config_from_params
 from autopilot.control.os4_controller import Os4Controller, os4_config_from_params
 from autopilot.estimation.truth import TruthEstimator
 from autopilot.mission.store import MissionStore
@@ -65,7 +66,8 @@ def make_estimator(params, origin: GeoOrigin):
 
 
 CONTROLLERS = {"os4": (Os4Controller, os4_config_from_params),
-               "full_pose": (FullPoseController, full_pose_config_from_params)}
+               "full_pose": (FullPoseController, full_pose_config_from_params),
+               "hexarm": (HexarmController, hexarm_config_from_params)}
 # `fixed_rotor_mixer` and `tilt_modules`: the names older airframe files use
 ALLOCATORS = {"effectiveness": EffectivenessAllocator, "fixed_rotor_mixer": EffectivenessAllocator,
               "tilt_modules": EffectivenessAllocator}

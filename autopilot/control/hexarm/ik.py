@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from autopilot.control.hexarm import jets as jt
-from autopilot.control.hexarm.model import ArmModelParams
+from autopilot.control.hexarm.model import ArmModelParams, cross3
 
 TWO_PI = 2.0 * math.pi
 
@@ -41,9 +41,9 @@ def planar_fk(L1: float, L2: float, r1: float, r2: float) -> tuple[float, float]
 
 def attitude_from_alpha(b3: np.ndarray, h: np.ndarray, sigma: float) -> np.ndarray:
     """R_d = [b2 x b3 | b2 | b3], b2 = sigma (b3 x h)/|b3 x h| (eq. 31-32, FRD)."""
-    b2 = sigma * np.cross(b3, h)
+    b2 = sigma * cross3(b3, h)
     b2 /= np.linalg.norm(b2)
-    return np.column_stack([np.cross(b2, b3), b2, b3])
+    return np.column_stack([cross3(b2, b3), b2, b3])
 
 
 def ik_solutions(params: ArmModelParams, alpha, x_d, y_d) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -121,8 +121,8 @@ class TipIK:
             self.singular = False
             if self.sigma is None:
                 ref = R_now[:, 0] if R_now is not None else self.last_b1
-                b2 = np.cross(b3j[0], dj[0]) / n_perp
-                self.sigma = 1.0 if np.cross(b2, b3j[0]) @ ref >= 0.0 else -1.0
+                b2 = cross3(b3j[0], dj[0]) / n_perp
+                self.sigma = 1.0 if cross3(b2, b3j[0]) @ ref >= 0.0 else -1.0
             sigma = self.sigma
         b2j, _ = jt.normalize(p3)
         b2j = (sigma * b2j[0], sigma * b2j[1], sigma * b2j[2])

@@ -8,6 +8,8 @@ import math
 
 import numpy as np
 
+from autopilot.control.hexarm.model import cross3
+
 
 def dot(a, b):
     return (a[0] @ b[0], a[1] @ b[0] + a[0] @ b[1],
@@ -15,7 +17,7 @@ def dot(a, b):
 
 
 def cross(a, b):
-    c = np.cross
+    c = cross3
     return (c(a[0], b[0]), c(a[1], b[0]) + c(a[0], b[1]),
             c(a[2], b[0]) + 2.0 * c(a[1], b[1]) + c(a[0], b[2]))
 

@@ -33,6 +33,13 @@ def hat(w) -> np.ndarray:
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
+def cross3(a, b) -> np.ndarray:
+    """a x b for 3-vectors (np.cross costs ~20 us on small arrays; this ~1 us)."""
+    a0, a1, a2 = a.tolist() if isinstance(a, np.ndarray) else a
+    b0, b1, b2 = b.tolist() if isinstance(b, np.ndarray) else b
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def vee(S) -> np.ndarray:
     return np.array([S[2, 1], S[0, 2], S[1, 0]])
 
@@ -234,7 +241,7 @@ def reduced_dynamics(model: ArmModel, R, omega, rdot, u: float, tau, tau_r,
     mom = model.M @ xi
     mu = mom[0:3]
     eu = E_LIFT_FRD * u
-    mu_dot = np.cross(mu, omega) + np.asarray(tau, float) - model.C.T @ eu / m
+    mu_dot = cross3(mu, omega) + np.asarray(tau, float) - model.C.T @ eu / m
     nu_dot = (0.5 * np.array([xi @ model.dM[k] @ xi for k in range(2)])
               + np.asarray(tau_r, float) - model.Mvr.T @ eu / m)
     Mdot = model.dM[0] * rdot[0] + model.dM[1] * rdot[1]

@@ -31,7 +31,7 @@ import numpy as np
 from autopilot.control.hexarm import jets as jt
 from autopilot.control.hexarm.cayley import cay_inv
 from autopilot.control.hexarm.ik import TipIK
-from autopilot.control.hexarm.model import E_LIFT_FRD, G_NED, ArmModel
+from autopilot.control.hexarm.model import E_LIFT_FRD, G_NED, ArmModel, cross3
 
 _E = E_LIFT_FRD
 
@@ -98,7 +98,7 @@ class Prop2Law:
         e_x = x - xd[0]
         e_v = v - xd[1]
         e_a = self.a_g + Re * (u / m) - xd[2]
-        e_j = (R @ np.cross(omega, _E) * u + Re * udot) / m - xd[3]
+        e_j = (R @ cross3(omega, _E) * u + Re * udot) / m - xd[3]
         alpha = (m * xd[2] - g.k_x * e_x - g.k_v * e_v - m * self.a_g,
                  m * xd[3] - g.k_x * e_v - g.k_v * e_a,
                  m * xd[4] - g.k_x * e_a - g.k_v * e_j)
@@ -142,9 +142,9 @@ class Prop2Law:
         et_u = e_ud + (_E @ y) / g.k_u
         nR2 = float(e_R @ e_R)
         kc = 2.0 / (4.0 + nR2)
-        a_vec = 2.0 * _E - np.cross(e_R, _E)
+        a_vec = 2.0 * _E - cross3(e_R, _E)
         w_u = kc * u_d * a_vec
-        wxy = np.cross(w_u, y)
+        wxy = cross3(w_u, y)
         et_w = e_w + wxy / g.k_R
         r_d, r_d1, r_d2 = rdj
         e_r = r - r_d
@@ -162,20 +162,20 @@ class Prop2Law:
         mom = M @ xi
         mu = mom[0:3]
         # s-dot (analytic): e_R-dot = dcay^-1(-e_R) e_w
-        eR_dot = e_w + 0.5 * np.cross(e_R, e_w) + 0.25 * e_R * (e_R @ e_w)
+        eR_dot = e_w + 0.5 * cross3(e_R, e_w) + 0.25 * e_R * (e_R @ e_w)
         kc_dot = -4.0 * float(e_R @ eR_dot) / (4.0 + nR2) ** 2
-        w_u_dot = (kc_dot * u_d + kc * u_d1) * a_vec - kc * u_d * np.cross(eR_dot, _E)
-        y_dot = -np.cross(omega, y) + R.T @ e_a
+        w_u_dot = (kc_dot * u_d + kc * u_d1) * a_vec - kc * u_d * cross3(eR_dot, _E)
+        y_dot = -cross3(omega, y) + R.T @ e_a
         s_dot = np.empty(5)
-        s_dot[0:3] = (-np.cross(omega, Qt_wd) + Q.T @ wd_dot
-                      - (np.cross(w_u_dot, y) + np.cross(w_u, y_dot)) / g.k_R)
+        s_dot[0:3] = (-cross3(omega, Qt_wd) + Q.T @ wd_dot
+                      - (cross3(w_u_dot, y) + cross3(w_u, y_dot)) / g.k_R)
         s_dot[3:5] = r_d2
         ff = Mdot @ s + M @ s_dot + 0.5 * (Mdot @ z)
         eu_m = _E * (u / m)
         Re = R @ _E
         uddot = (-g.k_u * e_u - g.k_ud * et_u + u_d2
-                 - (e_a @ Re + e_v @ (R @ np.cross(omega, _E))) / g.k_u)
-        tau = (-g.k_R * e_R - g.k_w * et_w - np.cross(mu, omega) + mdl.C.T @ eu_m + ff[0:3])
+                 - (e_a @ Re + e_v @ (R @ cross3(omega, _E))) / g.k_u)
+        tau = (-g.k_R * e_R - g.k_w * et_w - cross3(mu, omega) + mdl.C.T @ eu_m + ff[0:3])
         quad = 0.5 * np.array([xi @ dM0 @ xi, xi @ dM1 @ xi])
         tau_r = (-g.k_r * e_r - g.k_rd * e_rd - quad + mdl.Mvr.T @ eu_m + ff[3:5])
         V = (0.5 * g.k_x * float(e_x @ e_x) + 2.0 * g.k_R * math.log1p(0.25 * nR2)
