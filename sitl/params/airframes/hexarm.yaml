@@ -74,3 +74,9 @@ arm:
 
 parameters:
   AHRS_EKF_TYPE: 3
+  # Prop. 2's angular damping for the 35 ms motor lag: the default k_omega = 1.2 N m s (the
+  # notes' ideal-actuator choice) makes the yaw loop k_omega / Jzz ~ 160 rad/s, far beyond the
+  # rotors' 1/0.035 = 28 rad/s: the yaw then rings at the mixer's limits (top rotors at
+  # MOT_SPIN_MIN, bottom ones at full) and the thrust left over holds the hover 0.52 m low.
+  # With 0.3 the truth-state hover holds within 0.9 mm (tests/unit/test_effectiveness.py).
+  HXA_KW: 0.3

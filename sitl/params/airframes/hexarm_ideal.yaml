@@ -36,3 +36,4 @@ arm:
         pwm: {center_us: 1500, us_per_nm: 10}
 parameters:
   AHRS_EKF_TYPE: 10
+  HXA_KW: 1.2                   # the notes' k_omega (ideal motors), not hexarm's lag-tuned 0.3
