@@ -114,12 +114,14 @@ class ArmPhysics(PhysicsComponent):
                      for va, j in zip(self.vadr, self.joints)]
         self._noise = [(j.encoder_noise_rad, j.encoder_rate_noise_rad_s) for j in self.joints]
         self._noisy = any(a > 0 or b > 0 for a, b in self._noise)
-        self.has_substep = True
+        # without a speed limit the applied torque is the frame's command: set in begin_frame
+        self.has_substep = any(j.rate_limit_rad_s is not None for j in self.joints)
         self.reset()
 
     def reset(self) -> None:
         self.command = [0.0] * self.n          # decoded, clamped to the stall torque
         self.applied = [0.0] * self.n
+        self._ctrl[self._a0:self._a1] = self.applied
 
     def place(self, data, given: dict) -> None:
         """`joint_angles` (joint order): the joints there at rest; commands zeroed."""
@@ -142,6 +144,9 @@ class ArmPhysics(PhysicsComponent):
             x = pwm[ch] if ch < npwm else 0.0
             t = 0.0 if x <= 0.0 else (min(2000.0, max(1000.0, x)) - c0) / kus
             cmd[k] = min(lim, max(-lim, t))
+        if not self.has_substep:
+            self.applied = list(cmd)
+            self._ctrl[self._a0:self._a1] = cmd
 
     # -- once per substep --------------------------------------------------------------------
     def substep(self, k, qp, qv, qa, p, q, r, rot, air):
@@ -149,9 +154,16 @@ class ArmPhysics(PhysicsComponent):
         out = self.applied
         cmd = self.command
         for i, (va, lim, wmax) in enumerate(self._lim):
-            lo, hi = motor_limits(lim, wmax, qv[va])
             c = cmd[i]
-            out[i] = hi if c > hi else (lo if c < lo else c)
+            if wmax is not None:             # motor_limits, inlined (hot loop)
+                w = qv[va] / wmax
+                if c > 0.0:
+                    hi = lim if w <= 0.0 else (lim * (1.0 - w) if w < 1.0 else 0.0)
+                    c = hi if c > hi else c
+                elif c < 0.0:
+                    lo = -lim if w >= 0.0 else (-lim * (1.0 + w) if w > -1.0 else 0.0)
+                    c = lo if c < lo else c
+            out[i] = c
         self._ctrl[self._a0:self._a1] = out
         return None
 

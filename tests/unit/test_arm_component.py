@@ -202,6 +202,21 @@ def test_motor_limits_follow_the_dc_motor_line():
     assert motor_limits(2.0, 10.0, 5.0) == pytest.approx((-2.0, 1.0))     # half speed: half drive
     assert motor_limits(2.0, 10.0, -5.0) == pytest.approx((-1.0, 2.0))
     assert motor_limits(2.0, 10.0, 12.0) == pytest.approx((-2.0, 0.0))    # over speed: brake only
+    # the physics' inlined substep applies exactly the command clamped to that line
+    sim = Simulator(load_airframe("hexarm"))
+    arm = sim.parts["arm"]
+    qv = [0.0] * sim.model.nv
+    for _ in range(200):
+        c = RNG.uniform(-3.0, 3.0, size=2)
+        w = RNG.uniform(-15.0, 15.0, size=2)
+        arm.command = [min(2.0, max(-2.0, x)) for x in c]
+        for va, x in zip(arm.vadr, w):
+            qv[va] = float(x)
+        arm.substep(0, None, qv, None, 0.0, 0.0, 0.0, None, None)
+        for k in range(2):
+            lo, hi = motor_limits(2.0, 10.0, w[k])
+            assert arm.applied[k] == pytest.approx(min(hi, max(lo, arm.command[k])), abs=1e-12)
+        assert list(sim.data.ctrl[:2]) == arm.applied
 
 
 def _pwm(af, torques):
