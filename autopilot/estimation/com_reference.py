@@ -13,8 +13,9 @@ so that `Estimate.pos_ned_m` / `vel_ned_m_s` are the system CoM (what the contro
 Prop. 1-2 regulates, what LOCAL_POSITION_NED reports and what position targets mean), while
 `q_ned_frd` / `omega_frd_rad_s` stay the base's; `joint_angle_rad` / `joint_rate_rad_s` carry
 the encoders. `accel_ned_m_s2` stays the base's kinematic estimate. p_c and its Jacobian are the
-model's (autopilot/control/hexarm/model.py), with the airframe's true arm parameters (the
-controller's ARM_MASS_SCALE is a model error of the controller only).
+model's (autopilot/control/hexarm/model.py, written out in floats for the per-step cost), with
+the airframe's true arm parameters (the controller's ARM_MASS_SCALE is a model error of the
+controller only).
 """
 from __future__ import annotations
 
@@ -32,38 +33,51 @@ class BaseIsCom:
 
 
 class ArmCom:
-    """Airframes with an arm: base estimate + encoders -> system CoM (eq. 5-8)."""
+    """Airframes with the 2-link arm: base estimate + encoders -> system CoM (eq. 5-8).
+
+    p_c(r) of the model (autopilot/control/hexarm/model.py: com_offset_frd) written out for
+    the hot loop (plain floats, no per-step arrays; tests hold it against the model's
+    com_offset_frd and com_offset_jacobian_frd): with u1 = (-sin r1, 0, cos r1),
+    u12 = (-sin(r1+r2), 0, cos(r1+r2)) and m = m0 + m1 + m2,
+        p_c = s (m1 + m2)/m + a u1 + b u12,   a = l1 (m1/2 + m2)/m,   b = l2 m2 / (2 m)
+        dp_c/dt = a du1/dr1 rdot1 + b du12/dr (rdot1 + rdot2)."""
     name = "arm_com"
 
-    def __init__(self, params, n_joints: int):
-        from autopilot.control.hexarm.model import (com_offset_frd,
-                                                    com_offset_jacobian_frd)
+    def __init__(self, params, n_joints: int = 2):
+        if int(n_joints) != 2:
+            raise ValueError(f"the hexarm CoM stage needs a 2-joint arm, got {n_joints}")
         self.params = params
-        self.n = int(n_joints)
-        self._pc = com_offset_frd
-        self._jac = com_offset_jacobian_frd
+        self.n = 2
+        m = params.m
+        k = (params.m1 + params.m2) / m
+        self._s = tuple(float(x) * k for x in params.shoulder_frd)
+        self._a = params.l1 * (0.5 * params.m1 + params.m2) / m
+        self._b = 0.5 * params.l2 * params.m2 / m
         self.last_offset_frd = (0.0, 0.0, 0.0)
+
+    def offset_and_rate_frd(self, r, rdot) -> tuple[tuple[float, float, float],
+                                                    tuple[float, float, float]]:
+        """(p_c(r), dp_c/dr rdot) in base axes FRD."""
+        a, b = self._a, self._b
+        s1, c1 = math.sin(r[0]), math.cos(r[0])
+        q = r[0] + r[1]
+        s12, c12 = math.sin(q), math.cos(q)
+        sx, sy, sz = self._s
+        w1, w12 = a * rdot[0], b * (rdot[0] + rdot[1])
+        return ((sx - a * s1 - b * s12, sy, sz + a * c1 + b * c12),
+                (-w1 * c1 - w12 * c12, 0.0, -w1 * s1 - w12 * s12))
 
     def update(self, est: Estimate, frame: SensorFrame) -> Estimate:
         r, rd = frame.joint_angle_rad, frame.joint_rate_rad_s
-        if len(r) != self.n or len(rd) != self.n:
+        if len(r) != 2 or len(rd) != 2:
             # no encoder reading (a third-party simulator without the key): joints at 0, at rest
-            r, rd = (0.0,) * self.n, (0.0,) * self.n
-        pc = self._pc(self.params, r).tolist()
-        jac = self._jac(self.params, r).tolist()
+            r, rd = (0.0, 0.0), (0.0, 0.0)
+        pc, dpc = self.offset_and_rate_frd(r, rd)
         w = est.omega_frd_rad_s
         # body-axes CoM velocity relative to the base: omega x p_c + dp_c/dr rdot
-        dx = w[1] * pc[2] - w[2] * pc[1]
-        dy = w[2] * pc[0] - w[0] * pc[2]
-        dz = w[0] * pc[1] - w[1] * pc[0]
-        for i, row in enumerate(jac):
-            s = sum(row[k] * rd[k] for k in range(self.n))
-            if i == 0:
-                dx += s
-            elif i == 1:
-                dy += s
-            else:
-                dz += s
+        dx = w[1] * pc[2] - w[2] * pc[1] + dpc[0]
+        dy = w[2] * pc[0] - w[0] * pc[2] + dpc[1]
+        dz = w[0] * pc[1] - w[1] * pc[0] + dpc[2]
         qw, qx, qy, qz = est.q_ned_frd
         n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz) or 1.0
         qw, qx, qy, qz = qw / n, qx / n, qy / n, qz / n
@@ -77,7 +91,7 @@ class ArmCom:
         r21 = 2 * (qy * qz + qw * qx)
         r22 = 1 - 2 * (qx * qx + qy * qy)
         p, v = est.pos_ned_m, est.vel_ned_m_s
-        self.last_offset_frd = (pc[0], pc[1], pc[2])
+        self.last_offset_frd = pc
         return Estimate(
             time_s=est.time_s,
             pos_ned_m=(p[0] + r00 * pc[0] + r01 * pc[1] + r02 * pc[2],

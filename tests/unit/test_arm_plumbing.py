@@ -64,6 +64,22 @@ def test_com_stage_gives_the_true_system_com_and_its_velocity(name):
         assert worst_p < 1e-4 and worst_v < 2e-3
 
 
+def test_com_stage_closed_form_is_the_models_p_c_and_jacobian():
+    """The stage's float closed form = model.py's com_offset_frd and com_offset_jacobian_frd
+    (with a shoulder offset too), at random poses and rates."""
+    import dataclasses
+    from autopilot.control.hexarm.model import (ArmModelParams, com_offset_frd,
+                                                com_offset_jacobian_frd)
+    base = ArmModelParams.from_airframe(load_airframe("hexarm"))
+    for p in (base, dataclasses.replace(base, shoulder_frd=(0.02, -0.01, 0.08), m2=0.35)):
+        stage = ArmCom(p, 2)
+        for _ in range(50):
+            r, rd = RNG.uniform(-3, 3, size=2), RNG.normal(size=2) * 3
+            pc, dpc = stage.offset_and_rate_frd(tuple(r), tuple(rd))
+            assert np.abs(np.array(pc) - com_offset_frd(p, r)).max() < 1e-15
+            assert np.abs(np.array(dpc) - com_offset_jacobian_frd(p, r) @ rd).max() < 1e-14
+
+
 def test_rigid_airframes_keep_the_base_estimate():
     af = load_airframe("hexa")
     stage = make_com_reference(af)
