@@ -17,6 +17,8 @@ Our extra keys (ArduPilot ignores unknown ones):
     servos             [rad] measured servo angles of every hinge axis, in ascending output
                        channel (sitl.components.servo_axes; BioTetra: alpha_1..4 then
                        beta_1..4), unwrapped; airframes with hinges only
+    joints             {angle: [rad], rate: [rad/s], torque: [N m applied]} per arm joint (link
+                       order, seed 001's r); airframes with an arm only
     sensors            {imu: {gyro, accel}, baro: {pressure_pa, temperature_c, alt_m},
                         mag: [gauss x3], gps: {...}}; baro/mag/gps only when a new sample exists
     wind               [NED m/s at the vehicle], on_ground (bool)
@@ -30,6 +32,7 @@ Motor channels: throttle u = (pwm - 1000)/1000 in [0, 1] commands the rotor spee
 (a speed-controlled ESC; u = 0 stops the motor). `rpm` carries rotor speeds in rad/s.
 Servo channels: pwm = center_us + us_per_rad * angle, angle wrapped to [-pi, pi], per hinge
 axis (`pwm:` in the YAML, sitl.components.PwmMap; default 1500 + (500/pi) angle).
+Arm joint channels: pwm = center_us + us_per_nm * torque (sitl.components.TorquePwm).
 """
 from __future__ import annotations
 
