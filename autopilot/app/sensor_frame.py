@@ -45,7 +45,8 @@ def parse_state(d: dict, frame_count: int) -> SensorFrame:
     bat = d.get("battery") or {}
     try:
         j = d.get("joints") or {}
-        joints = tuple(tuple(float(v) for v in (j.get(k) or ())) for k in ("angle", "rate", "torque"))
+        joints = tuple(tuple(float(v) for v in (j.get(k) or ()))
+                       for k in ("angle", "rate", "torque"))
     except (AttributeError, TypeError, ValueError) as exc:
         raise StateLineError(f"bad joints field: {exc!r}") from exc
     return SensorFrame(

@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def test_every_shipped_airframe_is_listed():
     assert {"os4", "os4x", "biotetra", "biotetra_ideal", "biotetra_rtk", "hexa", "octox",
-            "tri"} <= set(NAMES)
+            "tri", "hexarm", "hexarm_ideal"} <= set(NAMES)
 
 
 def _wrench(af, w2, q):
