@@ -85,9 +85,9 @@ class BaselineLaw:
              yaw[2] * np.array([-sy, cy, 0.0]) - yaw[1] ** 2 * np.array([cy, sy, 0.0]))
         b2, _ = jt.normalize(jt.cross(b3, h))
         b1 = jt.cross(b2, b3)
-        Rd = np.column_stack([b1[0], b2[0], b3[0]])
-        Rd1 = np.column_stack([b1[1], b2[1], b3[1]])
-        Rd2 = np.column_stack([b1[2], b2[2], b3[2]])
+        Rd = np.array([b1[0], b2[0], b3[0]]).T
+        Rd1 = np.array([b1[1], b2[1], b3[1]]).T
+        Rd2 = np.array([b1[2], b2[2], b3[2]]).T
         W1 = Rd.T @ Rd1
         A2 = Rd.T @ Rd2
         wd = 0.5 * np.array([W1[2, 1] - W1[1, 2], W1[0, 2] - W1[2, 0], W1[1, 0] - W1[0, 1]])

@@ -225,7 +225,7 @@ class HexarmController:
             self._u = self.model_params.m * float(G_NED[2])
             self._udot = 0.0
         if self.cfg.coupling:
-            self.model.evaluate(r)
+            self.model.evaluate_reduced(r)
             out = self.prop2.step(R, omega, x, v, r, rdot, self._u, self._udot, ref)
             dt = self._dt
             # thrust over the coming step: mean of the extended state's polynomial

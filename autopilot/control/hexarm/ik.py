@@ -43,7 +43,7 @@ def attitude_from_alpha(b3: np.ndarray, h: np.ndarray, sigma: float) -> np.ndarr
     """R_d = [b2 x b3 | b2 | b3], b2 = sigma (b3 x h)/|b3 x h| (eq. 31-32, FRD)."""
     b2 = sigma * cross3(b3, h)
     b2 /= np.linalg.norm(b2)
-    return np.column_stack([cross3(b2, b3), b2, b3])
+    return np.array([cross3(b2, b3), b2, b3]).T
 
 
 def ik_solutions(params: ArmModelParams, alpha, x_d, y_d) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -165,7 +165,8 @@ class TipIK:
         s12, c12 = math.sin(r1 + r2), math.cos(r1 + r2)
         J = np.array([[-L1 * c1 - L2 * c12, -L2 * c12],
                       [-L1 * s1 - L2 * s12, -L2 * s12]])
-        Ji = np.linalg.inv(J)
+        det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
+        Ji = np.array([[J[1, 1], -J[0, 1]], [-J[1, 0], J[0, 0]]]) / det
         rd1 = Ji @ w[1]
         q1 = rd1[0] + rd1[1]
         # Jdot r' = -(L1 u1 r1'^2 + L2 u12 q'^2), u = (-s, c) in (x, z)

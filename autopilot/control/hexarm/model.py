@@ -19,6 +19,7 @@ of eq. 13 is the Schur complement of the m I3 block (minus signs, lost in the pr
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -154,6 +155,13 @@ class ArmModel:
         self.dM = np.zeros((2, 5, 5))
         self.dM0 = np.zeros((2, 8, 8))
         self.r = None
+        self._s_list = [float(a) for a in p.shoulder_frd]
+        self._I3 = np.eye(3)
+        # constant joint-rotation terms: R_i J_i R_i' W_i = -Jy_i e_y, W_i' R_i J_i R_i' W_i
+        jy1, jy2 = p.J1[1], p.J2[1]
+        self._wr_const = np.zeros((3, 2))
+        self._wr_const[1] = (-(jy1 + jy2), -jy2)
+        self._rr_const = np.array([[jy1 + jy2, jy2], [jy2, jy2]])
         self.evaluate(np.zeros(2))
 
     def evaluate(self, r) -> "ArmModel":
@@ -213,6 +221,124 @@ class ArmModel:
         return self
 
 
+    def evaluate_reduced(self, r) -> "ArmModel":
+        """Only what the law needs (M, dM, C, Mvr, pc, dpc), in the König form of eq. 13: the
+        Schur complement is the kinetic energy about the CoM, so with a_i = p_i - p_c,
+        A_i = dp_i/dr - dp_c/dr (i = 0: the base, p_0 = 0)
+            M_ww = J0 + sum_links R_i J_i R_i' + sum_i m_i (|a_i|^2 I - a_i a_i')
+            M_wr = sum_links R_i J_i R_i' W_i + sum_i m_i a_i x A_i
+            M_rr = sum_links W_i'R_i J_i R_i'W_i + sum_i m_i A_i'A_i
+        and their r-derivatives by the product rule (the links turn about y, so the rotational
+        W-terms are constant). Scalar code: numpy costs ~1 us per call on 3-vectors."""
+        p = self.params
+        r0, r1 = float(r[0]), float(r[1])
+        self.r = np.array([r0, r1])
+        s1, c1 = math.sin(r0), math.cos(r0)
+        s12, c12 = math.sin(r0 + r1), math.cos(r0 + r1)
+        l1, l2 = p.l1, p.l2
+        sx, sy, sz = self._s_list
+        m0, m1, m2 = p.m0, p.m1, p.m2
+        m = self.m
+        # body CoMs (x, z; y is constant), Jacobian columns (x, z), second derivatives
+        h1c, h1s = 0.5 * l1 * c1, 0.5 * l1 * s1
+        h2c, h2s = 0.5 * l2 * c12, 0.5 * l2 * s12
+        p1x, p1z = sx - h1s, sz + h1c
+        p2x, p2z = sx - 2.0 * h1s - h2s, sz + 2.0 * h1c + h2c
+        # P[i][k] = (x, z) of dp_i/dr_k ; D[i][k][l] = d^2 p_i / dr_k dr_l
+        P1 = ((-h1c, -h1s), (0.0, 0.0))
+        P2 = ((-2.0 * h1c - h2c, -2.0 * h1s - h2s), (-h2c, -h2s))
+        D1 = (((h1s, -h1c), (0.0, 0.0)), ((0.0, 0.0), (0.0, 0.0)))
+        D2 = (((2.0 * h1s + h2s, -2.0 * h1c - h2c), (h2s, -h2c)),
+              ((h2s, -h2c), (h2s, -h2c)))
+        pcx = (m1 * p1x + m2 * p2x) / m
+        pcy = (m1 + m2) * sy / m
+        pcz = (m1 * p1z + m2 * p2z) / m
+        dpc = [((m1 * P1[k][0] + m2 * P2[k][0]) / m, (m1 * P1[k][1] + m2 * P2[k][1]) / m)
+               for k in range(2)]
+        ddpc = [[((m1 * D1[k][l][0] + m2 * D2[k][l][0]) / m, (m1 * D1[k][l][1] + m2 * D2[k][l][1]) / m)
+                 for l in range(2)] for k in range(2)]
+        bodies = []
+        for mi, px, py, pz, Pi, Di in ((m0, 0.0, 0.0, 0.0, ((0.0, 0.0), (0.0, 0.0)),
+                                        (((0.0, 0.0), (0.0, 0.0)), ((0.0, 0.0), (0.0, 0.0)))),
+                                       (m1, p1x, sy, p1z, P1, D1), (m2, p2x, sy, p2z, P2, D2)):
+            a = (px - pcx, py - pcy, pz - pcz)
+            A = [(Pi[k][0] - dpc[k][0], Pi[k][1] - dpc[k][1]) for k in range(2)]   # (x, z), y = 0
+            B = [[(Di[k][l][0] - ddpc[k][l][0], Di[k][l][1] - ddpc[k][l][1]) for l in range(2)]
+                 for k in range(2)]
+            bodies.append((mi, a, A, B))
+        # rotated link inertias (x-z block; yy constant) and d/d(absolute angle)
+        ir = []
+        for (jx, jy, jz), c, s in ((p.J1, c1, s1), (p.J2, c12, s12)):
+            dj = jx - jz
+            ir.append((jx * c * c + jz * s * s, c * s * dj, jx * s * s + jz * c * c,
+                       -2.0 * c * s * dj, (c * c - s * s) * dj, 2.0 * c * s * dj))
+        # M_ww
+        Sxx = Syy = Szz = Sxy = Sxz = Syz = 0.0
+        for mi, a, A, B in bodies:
+            Sxx += mi * a[0] * a[0]; Syy += mi * a[1] * a[1]; Szz += mi * a[2] * a[2]
+            Sxy += mi * a[0] * a[1]; Sxz += mi * a[0] * a[2]; Syz += mi * a[1] * a[2]
+        J0x, J0y, J0z = p.J0
+        jyl = p.J1[1] + p.J2[1]
+        Mww = [[J0x + ir[0][0] + ir[1][0] + Syy + Szz, -Sxy, ir[0][1] + ir[1][1] - Sxz],
+               [-Sxy, J0y + jyl + Sxx + Szz, -Syz],
+               [ir[0][1] + ir[1][1] - Sxz, -Syz, J0z + ir[0][2] + ir[1][2] + Sxx + Syy]]
+        # M_wr: a x A_k with A_k = (Ax, 0, Az): (ay Az, az Ax - ax Az, -ay Ax)
+        Mwr = [[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]
+        Mrr = [[0.0, 0.0], [0.0, 0.0]]
+        dMww = [None, None]
+        dMwr = [[[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]], [[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]]
+        dMrr = [[[0.0, 0.0], [0.0, 0.0]], [[0.0, 0.0], [0.0, 0.0]]]
+        T = [[0.0] * 6, [0.0] * 6]      # sum m A_k a' : xx, xy, xz, zx, zy, zz (A has no y)
+        for mi, a, A, B in bodies:
+            ax, ay, az = a
+            for k in range(2):
+                Akx, Akz = A[k]
+                Mwr[0][k] += mi * ay * Akz
+                Mwr[1][k] += mi * (az * Akx - ax * Akz)
+                Mwr[2][k] += mi * (-ay * Akx)
+                for l in range(2):
+                    Mrr[k][l] += mi * (Akx * A[l][0] + Akz * A[l][1])
+                Tk = T[k]
+                Tk[0] += mi * Akx * ax; Tk[1] += mi * Akx * ay; Tk[2] += mi * Akx * az
+                Tk[3] += mi * Akz * ax; Tk[4] += mi * Akz * ay; Tk[5] += mi * Akz * az
+                for l in range(2):
+                    Alx, Alz = A[l]
+                    bx, bz = B[k][l]
+                    # A_k x A_l (both in x-z: only y) + a x B_kl
+                    dMwr[k][0][l] += mi * (ay * bz)
+                    dMwr[k][1][l] += mi * (Akz * Alx - Akx * Alz + az * bx - ax * bz)
+                    dMwr[k][2][l] += mi * (-ay * bx)
+                    for q in range(2):
+                        bqx, bqz = B[k][q]
+                        dMrr[k][q][l] += mi * (bqx * Alx + bqz * Alz + A[q][0] * bx + A[q][1] * bz)
+        for k in range(2):
+            txx, txy, txz, tzx, tzy, tzz = T[k]
+            tr2 = 2.0 * (txx + tzz)
+            d0 = ir[0][3:6] if k == 0 else (0.0, 0.0, 0.0)
+            d1 = ir[1][3:6]
+            dMww[k] = [[d0[0] + d1[0] + tr2 - 2.0 * txx, -txy, d0[1] + d1[1] - txz - tzx],
+                       [-txy, tr2, -tzy],
+                       [d0[1] + d1[1] - txz - tzx, -tzy, d0[2] + d1[2] + tr2 - 2.0 * tzz]]
+        M = self.M
+        M[0:3, 0:3] = Mww
+        M[0:3, 3:5] = Mwr
+        M[0:3, 3:5] += self._wr_const
+        M[3:5, 0:3] = M[0:3, 3:5].T
+        M[3:5, 3:5] = Mrr
+        M[3:5, 3:5] += self._rr_const
+        dM = self.dM
+        for k in range(2):
+            dM[k, 0:3, 0:3] = dMww[k]
+            dM[k, 0:3, 3:5] = dMwr[k]
+            dM[k, 3:5, 0:3] = dM[k, 0:3, 3:5].T
+            dM[k, 3:5, 3:5] = dMrr[k]
+        self.pc = np.array([pcx, pcy, pcz])
+        self.dpc = np.array([[dpc[0][0], dpc[1][0]], [0.0, 0.0], [dpc[0][1], dpc[1][1]]])
+        self.C = -m * hat(self.pc)
+        self.Mvr = m * self.dpc
+        return self
+
+
 def mass_matrix_base(params: ArmModelParams, r) -> np.ndarray:
     """M0(r) of eq. 3, order (omega0, v0, rdot), base axes FRD."""
     return ArmModel(params).evaluate(r).M0.copy()
@@ -255,7 +381,7 @@ def base_state_from_com(params: ArmModelParams, R, x, v, omega, r, rdot):
     pc = com_offset_frd(params, r)
     dpc = com_offset_jacobian_frd(params, r)
     x0 = np.asarray(x, float) - R @ pc
-    v0 = np.asarray(v, float) - R @ (np.cross(omega, pc) + dpc @ rdot)
+    v0 = np.asarray(v, float) - R @ (cross3(omega, pc) + dpc @ rdot)
     return x0, v0
 
 
@@ -265,5 +391,5 @@ def com_state_from_base(params: ArmModelParams, R, x0, v0_ned, omega, r, rdot):
     pc = com_offset_frd(params, r)
     dpc = com_offset_jacobian_frd(params, r)
     x = np.asarray(x0, float) + R @ pc
-    v = np.asarray(v0_ned, float) + R @ (np.cross(omega, pc) + dpc @ rdot)
+    v = np.asarray(v0_ned, float) + R @ (cross3(omega, pc) + dpc @ rdot)
     return x, v

@@ -119,14 +119,15 @@ class Prop2Law:
 
     def step(self, R, omega, x, v, r, rdot, u: float, udot: float,
              ref: HexarmReference) -> Prop2Output:
-        """One evaluation of the law; the model must already be evaluated at r."""
+        """One evaluation of the law; the model must already be evaluated at r
+        (`ArmModel.evaluate_reduced`)."""
         g = self.g
         mdl = self.model
         m = mdl.m
         (e_x, e_v, e_a), alpha, ud, cols, rdj = self.desired(R, omega, x, v, u, udot, ref)
-        Rd = np.column_stack([cols[0][0], cols[1][0], cols[2][0]])
-        Rd1 = np.column_stack([cols[0][1], cols[1][1], cols[2][1]])
-        Rd2 = np.column_stack([cols[0][2], cols[1][2], cols[2][2]])
+        Rd = np.array([cols[0][0], cols[1][0], cols[2][0]]).T
+        Rd1 = np.array([cols[0][1], cols[1][1], cols[2][1]]).T
+        Rd2 = np.array([cols[0][2], cols[1][2], cols[2][2]]).T
         W1 = Rd.T @ Rd1
         A2 = Rd.T @ Rd2
         wd = 0.5 * np.array([W1[2, 1] - W1[1, 2], W1[0, 2] - W1[2, 0], W1[1, 0] - W1[0, 1]])

@@ -54,12 +54,21 @@ class SepticProfile:
             nxt = np.zeros_like(prev)
             nxt[:-1] = prev[1:] * np.arange(1, 8)[:, None]
             self._dc.append(nxt)
-        self._out = np.zeros((5, self.n))
+        self._last_t = None
+        self._last = None
 
     def done(self, t: float) -> bool:
         return t >= self.t0 + self.T
 
     def eval(self, t: float) -> np.ndarray:
+        """(5, n): position and derivatives 1..4 at t (the last result is cached: read-only)."""
+        if t == self._last_t:
+            return self._last
+        out = self._eval(t)
+        self._last_t, self._last = t, out
+        return out
+
+    def _eval(self, t: float) -> np.ndarray:
         out = np.zeros((5, self.n))
         if self.T <= 0.0 or t >= self.t0 + self.T:
             out[0] = self.p_f
