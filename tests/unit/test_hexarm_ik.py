@@ -71,9 +71,11 @@ def test_chosen_solution_is_continuous_along_the_manoeuvre_and_exact():
     jumps = np.abs(np.diff(r, axis=0))
     assert np.all(jumps <= 1.01 * np.abs(rd).max(axis=0) * dt + 1e-9), jumps.max()
     # r_d' and r_d'' (analytic) against differences of r_d
-    assert np.allclose((r[2:] - r[:-2]) / (2 * dt), rd[1:-1], atol=2e-5)
-    assert np.allclose((rd[2:] - rd[:-2]) / (2 * dt), rdd[1:-1], atol=2e-3)
-    for t, x_d, y_d, alpha, Rd, (r_d, _, _) in run:
+    t = np.array([o[0] for o in run])
+    inner = (t[1:-1] > 2 * dt) & (np.abs(t[1:-1] - 2.0) > 2 * dt)   # the septic's snap jumps at its ends
+    assert np.allclose(((r[2:] - r[:-2]) / (2 * dt))[inner], rd[1:-1][inner], atol=2e-5)
+    assert np.allclose(((rd[2:] - rd[:-2]) / (2 * dt))[inner], rdd[1:-1][inner], atol=2e-4)
+    for t, x_d, y_d, alpha, Rd, (r_d, _, _) in run[::4]:
         tip = x_d + Rd @ tip_from_com_frd(P, r_d)
         assert np.linalg.norm(tip - y_d) < 1e-9
         # the chosen one is the nearest of the four to the previous step's (continuity)

@@ -33,7 +33,7 @@ class HexarmConfig:
     gains: Prop2Gains = Prop2Gains()
     coupling: bool = True            # ARM_COUPLING: Prop. 2 (True) or the baseline
     mass_scale: float = 1.0          # ARM_MASS_SCALE
-    move_t_s: float = 2.0            # ARM_MOVE_T
+    move_t_s: float = 1.0            # ARM_MOVE_T (Fig. 3 manoeuvre: 2 s)
     thrust_min_n: float = 0.5        # HXA_U_MIN: floor of the thrust state (u > 0 in the seed)
 
 

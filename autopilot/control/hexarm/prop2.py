@@ -179,9 +179,11 @@ class Prop2Law:
         tau = (-g.k_R * e_R - g.k_w * et_w - cross3(mu, omega) + mdl.C.T @ eu_m + ff[0:3])
         quad = 0.5 * np.array([xi @ dM0 @ xi, xi @ dM1 @ xi])
         tau_r = (-g.k_r * e_r - g.k_rd * e_rd - quad + mdl.Mvr.T @ eu_m + ff[3:5])
-        V = (0.5 * g.k_x * float(e_x @ e_x) + 2.0 * g.k_R * math.log1p(0.25 * nR2)
-             + 0.5 * g.k_r * float(e_r @ e_r) + 0.5 * g.k_u * e_u * e_u
-             + 0.5 * m * float(e_v @ e_v) + 0.5 * float(z @ M @ z) + 0.5 * et_u * et_u)
+        terms = (0.5 * g.k_x * float(e_x @ e_x), 2.0 * g.k_R * math.log1p(0.25 * nR2),
+                 0.5 * g.k_r * float(e_r @ e_r), 0.5 * g.k_u * e_u * e_u,
+                 0.5 * m * float(e_v @ e_v), 0.5 * float(z @ M @ z), 0.5 * et_u * et_u)
+        self.last_v_terms = terms      # (x, R, r, u, xdot, z, udot) parts of V
+        V = sum(terms)
         Vdot = -(g.k_v * float(e_v @ e_v) + g.k_w * float(et_w @ et_w)
                  + g.k_rd * float(e_rd @ e_rd) + g.k_ud * et_u * et_u)
         return Prop2Output(float(uddot), tau, tau_r, V, Vdot, Rd, r_d, u_d, e_x, e_R, e_r)
