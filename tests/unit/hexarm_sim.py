@@ -60,7 +60,7 @@ def hanging_forward_joints(p: ArmModelParams, d_frd) -> np.ndarray:
 
 def simulate(plant: ArmModelParams, cfg: HexarmConfig, setpoint_at, duration: float,
              r0, x0=X0, yaw0: float = 0.0, rate_hz: float = 1000.0, tip_ref=None,
-             model_params: ArmModelParams | None = None) -> Run:
+             model_params: ArmModelParams | None = None, record_inputs: bool = False) -> Run:
     """setpoint_at(t) -> Setpoint. tip_ref(t) -> the tip target the error is measured against
     (None: the controller's `last_tip_target_ned_m`)."""
     m, d = build_model(plant)
@@ -75,6 +75,7 @@ def simulate(plant: ArmModelParams, cfg: HexarmConfig, setpoint_at, duration: fl
     dt = nsub * m.opt.timestep
     n = int(round(duration / dt))
     rec = {k: [] for k in ("t", "ce", "te", "V", "Vd", "u", "tau", "taur", "r", "rd", "cost")}
+    inputs = []
     for k in range(n):
         t = k * dt
         R, xb, vb, om, r, rd = get_state(m, d)
@@ -83,6 +84,8 @@ def simulate(plant: ArmModelParams, cfg: HexarmConfig, setpoint_at, duration: fl
                        q_ned_frd=quat_from_matrix(R), omega_frd_rad_s=tuple(om),
                        joint_angle_rad=tuple(r), joint_rate_rad_s=tuple(rd))
         sp = setpoint_at(t)
+        if record_inputs:
+            inputs.append((est, sp))
         c0 = time.perf_counter()
         w = ctl.update(est, sp)
         rec["cost"].append((time.perf_counter() - c0) * 1e6)
@@ -105,7 +108,8 @@ def simulate(plant: ArmModelParams, cfg: HexarmConfig, setpoint_at, duration: fl
     from autopilot.control.hexarm.model import tip_frd
     a = {k: np.array(v_) for k, v_ in rec.items()}
     return Run(a["t"], a["ce"], a["te"], a["V"], a["Vd"], a["u"], a["tau"], a["taur"], a["r"],
-               a["rd"], float(np.linalg.norm(tip_frd(plant, r))), a["cost"], {"ctl": ctl})
+               a["rd"], float(np.linalg.norm(tip_frd(plant, r))), a["cost"],
+               {"ctl": ctl, "inputs": inputs})
 
 
 def manoeuvre_setpoint(T: float = 2.0):
