@@ -17,7 +17,9 @@ _END = np.array([[1.0, 1.0, 1.0, 1.0],
                  [12.0, 20.0, 30.0, 42.0],
                  [24.0, 60.0, 120.0, 210.0]])
 _END_INV = np.linalg.inv(_END)
-_FACT = (1.0, 1.0, 2.0, 6.0)
+# d^k/dtau^k tau^j = j!/(j-k)! tau^(j-k): the falling factorials, (5, 8)
+_FALLING = np.array([[float(np.prod(np.arange(j - k + 1, j + 1))) if j >= k else 0.0
+                      for j in range(8)] for k in range(5)])
 
 
 class SepticProfile:
@@ -47,13 +49,7 @@ class SepticProfile:
                             -(2 * low[2] + 6 * low[3]),
                             -(6 * low[3])])
             self.c[4:8] = _END_INV @ res
-        # derivative coefficient tables in tau: D[k] (8, n) for d^k/dtau^k
-        self._dc = [self.c]
-        for _ in range(4):
-            prev = self._dc[-1]
-            nxt = np.zeros_like(prev)
-            nxt[:-1] = prev[1:] * np.arange(1, 8)[:, None]
-            self._dc.append(nxt)
+        self._final = None
         self._last_t = None
         self._last = None
 
@@ -69,17 +65,22 @@ class SepticProfile:
         return out
 
     def _eval(self, t: float) -> np.ndarray:
-        out = np.zeros((5, self.n))
         if self.T <= 0.0 or t >= self.t0 + self.T:
-            out[0] = self.p_f
-            return out
+            if self._final is None:
+                self._final = np.zeros((5, self.n))
+                self._final[0] = self.p_f
+            return self._final
         tau = max(0.0, (t - self.t0) / self.T)
-        powers = tau ** np.arange(8)
-        scale = 1.0
+        pw = [1.0, tau, tau * tau]
+        for _ in range(5):
+            pw.append(pw[-1] * tau)
+        iT = 1.0 / self.T
+        rows = []
+        sc = 1.0
         for k in range(5):
-            out[k] = powers @ self._dc[k] * scale
-            scale /= self.T
-        return out
+            rows.append([0.0] * k + [pw[j - k] * sc for j in range(k, 8)])
+            sc *= iT
+        return (_FALLING * np.array(rows)) @ self.c
 
 
 def rest_to_rest(t: float, T: float) -> float:
