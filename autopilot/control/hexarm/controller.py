@@ -124,15 +124,18 @@ class HexarmController:
 
     # -- internals -----------------------------------------------------------------------------
     def _build(self):
+        old = getattr(self, "prop2", None), getattr(self, "baseline", None)
         self.model_params = self.true_params.with_arm_mass_scale(self.cfg.mass_scale)
         self.model = ArmModel(self.model_params)
         self.prop2 = Prop2Law(self.model, self.cfg.gains)
         self.baseline = BaselineLaw(ArmModel(self.model_params), self.cfg.gains)
+        # a parameter change in flight keeps the IK's branch (no jump to another solution)
+        for law, prev in zip((self.prop2, self.baseline), old):
+            if prev is not None:
+                law.ik.sigma, law.ik.elbow = prev.ik.sigma, prev.ik.elbow
+                law.ik.last_r, law.ik.last_b1 = prev.ik.last_r, prev.ik.last_b1
 
-    def _ref_state(self, prof: SepticProfile | None, t: float, n: int):
-        return prof.eval(t) if prof is not None else None
-
-    def _retarget(self, prof, t, target, n):
+    def _retarget(self, prof, t, target):
         """A septic from the current reference state to `target`."""
         T = self.cfg.move_t_s
         if prof is None:
@@ -152,6 +155,10 @@ class HexarmController:
             self._r_prof = SepticProfile(t, r, r, 0.0)
             self._x_target = None
             self._yaw_target = None
+            # (re)starting from the state: the arm target in force is applied again as a move
+            self._arm_kind = ArmTargetKind.NONE
+            self._arm_seq = None
+            self._last_rd = r.copy()
         cur = self._x_prof.eval(t)[0]
         if not sp.use_position_xy:
             pos[0:2] = cur[0:2] + np.array(sp.vel_ned_m_s[0:2]) * self._dt
@@ -159,12 +166,12 @@ class HexarmController:
             pos[2] = cur[2] + sp.vel_ned_m_s[2] * self._dt
         if self._x_target is None or np.max(np.abs(pos - self._x_target)) > 1e-9:
             self._x_target = pos
-            self._x_prof = self._retarget(self._x_prof, t, pos, 3)
+            self._x_prof = self._retarget(self._x_prof, t, pos)
         yaw_cur = float(self._yaw_prof.eval(t)[0, 0])
         yaw_t = yaw_cur + wrap_pi(sp.yaw_rad - yaw_cur)
         if self._yaw_target is None or abs(wrap_pi(sp.yaw_rad - self._yaw_target)) > 1e-9:
             self._yaw_target = sp.yaw_rad
-            self._yaw_prof = self._retarget(self._yaw_prof, t, [yaw_t], 1)
+            self._yaw_prof = self._retarget(self._yaw_prof, t, [yaw_t])
         arm = sp.arm
         if arm is not None and arm.kind != ArmTargetKind.NONE and arm.seq != self._arm_seq:
             self._arm_seq = arm.seq
@@ -176,7 +183,7 @@ class HexarmController:
                     yaw0 = _euler_of(self._Rd)[2]
                     self._yaw_prof = SepticProfile(t, [yaw0], [yaw0 + wrap_pi(sp.yaw_rad - yaw0)], T)
                 else:
-                    self._r_prof = self._retarget(self._r_prof, t, np.array(arm.joint_rad, float), 2)
+                    self._r_prof = self._retarget(self._r_prof, t, np.array(arm.joint_rad, float))
                 self._arm_kind = ArmTargetKind.JOINTS
             else:
                 if arm.tip_ned_m is not None:
@@ -184,7 +191,7 @@ class HexarmController:
                 else:                     # body offset from the CoM target, axes at this instant
                     y_t = self._x_target + R @ np.array(arm.tip_frd_m, float)
                 if self._arm_kind == ArmTargetKind.TIP and self._y_prof is not None:
-                    self._y_prof = self._retarget(self._y_prof, t, y_t, 3)
+                    self._y_prof = self._retarget(self._y_prof, t, y_t)
                 else:                     # from the tip reference of the current joint reference
                     y0 = np.array(self.last_tip_target_ned_m, float)
                     if not np.any(y0):
