@@ -118,3 +118,18 @@ def test_attitude_kinds_give_a_finite_wrench():
         w = ctl.update(_est(), sp)
         assert all(math.isfinite(v) for v in w.force_frd_n + w.torque_frd_nm + w.joint_torque_nm)
         assert w.torque_frd_nm[0] > 0.0                   # rolls towards the target (+x)
+
+
+def test_parameter_change_in_flight_keeps_the_ik_branch():
+    params = ParamStore(load_schema(), {}, None)
+    params.set("ARM_MOVE_T", 0.0, persist=False)
+    ctl = HexarmController(None, hexarm_config_from_params(params), model_params=P)
+    tgt = ArmTarget(ArmTargetKind.TIP, tip_ned_m=(0.25, 0.0, 0.3), seq=1)
+    ctl.update(_est(), _hold(tgt))
+    before = np.array(ctl.last_joint_target_rad)
+    assert before[1] < 0.0                                  # the elbow nearest the current joints
+    params.set("ARM_MASS_SCALE", 1.05, persist=False)
+    ctl.configure(params)
+    ctl.update(_est(t=0.001), _hold(tgt))
+    after = np.array(ctl.last_joint_target_rad)
+    assert after[1] < 0.0 and np.abs(after - before).max() < 0.05
