@@ -133,3 +133,29 @@ def test_parameter_change_in_flight_keeps_the_ik_branch():
     ctl.update(_est(t=0.001), _hold(tgt))
     after = np.array(ctl.last_joint_target_rad)
     assert after[1] < 0.0 and np.abs(after - before).max() < 0.05
+
+
+def test_non_finite_estimate_never_reaches_the_outputs():
+    tip = ArmTarget(ArmTargetKind.TIP, tip_ned_m=(0.25, 0.0, 0.3), seq=1)
+    for arm in (None, tip):
+        ctl = HexarmController(None, HexarmConfig(), model_params=P)
+        ctl.update(_est(), _hold(arm))
+        for k, bad in enumerate((_est(t=0.001, pos=(float("nan"), 0.0, 0.0)),
+                                 _est(t=0.002, r=(float("inf"), 0.0)))):
+            w = ctl.update(bad, _hold(arm))
+            assert all(math.isfinite(v) for v in w.force_frd_n + w.torque_frd_nm
+                       + w.joint_torque_nm)
+        w = ctl.update(_est(t=0.003), _hold(arm))            # recovers from the next good state
+        assert all(math.isfinite(v) for v in w.force_frd_n + w.torque_frd_nm + w.joint_torque_nm)
+        assert abs(-w.force_frd_n[2] - P.m * G) < 1e-6
+
+
+def test_commanded_free_fall_is_handled():
+    """alpha = 0 (eq. 15 singular: a CoM target exactly m g / k_x below): no exception, finite."""
+    for coupling in (True, False):
+        ctl = HexarmController(None, HexarmConfig(move_t_s=0.0, coupling=coupling), model_params=P)
+        dz = P.m * G / ctl.cfg.gains.k_x
+        sp = _hold(ArmTarget(ArmTargetKind.TIP, tip_ned_m=(0.2, 0.0, dz + 0.3), seq=1),
+                   pos=(0.0, 0.0, dz))
+        w = ctl.update(_est(), sp)
+        assert all(math.isfinite(v) for v in w.force_frd_n + w.torque_frd_nm + w.joint_torque_nm)

@@ -213,6 +213,9 @@ class HexarmController:
             self.reset()
             self._last_t = t
             return Wrench(t, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0))
+        if not all(map(math.isfinite, est.pos_ned_m + est.vel_ned_m_s + est.q_ned_frd
+                       + est.omega_frd_rad_s + tuple(r) + tuple(rdot))):
+            return self._restart(t)
         R = quat_to_matrix(est.q_ned_frd)
         if not hasattr(self, "_last_rd") or self._x_prof is None:
             self._last_rd = r.copy()
@@ -233,7 +236,11 @@ class HexarmController:
             self._udot = 0.0
         if self.cfg.coupling:
             self.model.evaluate_reduced(r)
-            out = self.prop2.step(R, omega, x, v, r, rdot, self._u, self._udot, ref)
+            try:
+                out = self.prop2.step(R, omega, x, v, r, rdot, self._u, self._udot, ref)
+            except (ZeroDivisionError, ValueError, np.linalg.LinAlgError):
+                return self._restart(t)          # alpha = 0 (free fall commanded): singular
+
             dt = self._dt
             # thrust over the coming step: mean of the extended state's polynomial
             u_out = self._u + self._udot * dt / 2.0 + out.uddot * dt * dt / 6.0
@@ -252,7 +259,10 @@ class HexarmController:
                                "e_u": self._u - out.u_d}
         else:
             x0, v0 = base_state_from_com(self.model_params, R, x, v, omega, r, rdot)
-            out = self.baseline.step(R, omega, x0, v0, r, rdot, ref)
+            try:
+                out = self.baseline.step(R, omega, x0, v0, r, rdot, ref)
+            except (ZeroDivisionError, ValueError, np.linalg.LinAlgError):
+                return self._restart(t)
             u_out = min(self.max_thrust, max(self.cfg.thrust_min_n, out.u))
             self._u, self._udot = u_out, 0.0
             tau, tau_r, Rd, r_d = out.tau, out.tau_r, out.R_d, out.r_d
@@ -260,6 +270,8 @@ class HexarmController:
             self.last_lyapunov_v = float("nan")
             self.last_lyapunov_vdot = float("nan")
             self.last_error = {"e_x": x - xd[0], "e_r": r - r_d}
+        if not (math.isfinite(u_out) and np.all(np.isfinite(tau)) and np.all(np.isfinite(tau_r))):
+            return self._restart(t)      # a singular point of the law (alpha = 0, a half turn)
         self._Rd = Rd
         self._last_rd = np.asarray(r_d, float).copy()
         self.last_thrust_n = float(u_out)
@@ -280,6 +292,14 @@ class HexarmController:
         self.last_joint_torque_nm = (float(tau_r[0]), float(tau_r[1]))
         return Wrench(t, (0.0, 0.0, -float(u_out)), tuple(float(a) for a in tau),
                       self.last_joint_torque_nm)
+
+    def _restart(self, t: float) -> Wrench:
+        """A non-finite estimate or law output: forget references and thrust state (the next
+        good state restarts them) and send hover thrust with no torque this step."""
+        self.reset()
+        self._last_t = t
+        u_hover = self.model_params.m * float(G_NED[2])
+        return Wrench(t, (0.0, 0.0, -u_hover), (0.0, 0.0, 0.0), (0.0, 0.0))
 
     def _attitude_mode(self, t, est, sp, R, r, rdot) -> Wrench:
         """STABILIZE / ALT_HOLD: the baseline's attitude law on (roll, pitch, yaw) of the

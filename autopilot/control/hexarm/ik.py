@@ -64,7 +64,9 @@ def ik_solutions(params: ArmModelParams, alpha, x_d, y_d) -> list[tuple[np.ndarr
 
 
 def _wrap_near(a: float, ref: float) -> float:
-    return a - TWO_PI * round((a - ref) / TWO_PI)
+    """a + 2 pi k nearest ref (a non-finite input passes through: the caller rejects it)."""
+    d = (a - ref) / TWO_PI
+    return a - TWO_PI * round(d) if math.isfinite(d) else a
 
 
 class TipIK:
