@@ -23,6 +23,7 @@ from autopilot.control.hexarm.model import (G_NED, ArmModel, ArmModelParams, bas
                                             tip_from_com_frd)
 from autopilot.control.hexarm.prop2 import HexarmReference, Prop2Gains, Prop2Law
 from autopilot.control.hexarm.reference import SepticProfile
+from autopilot.control.hexarm.target_tracker import TargetTracker
 from autopilot.types import (NO_ALLOCATION_STATUS, AllocatorStatus, ArmTargetKind, Estimate,
                              Setpoint, SetpointKind, Wrench)
 from sitl.geometry import quat_from_matrix, quat_to_matrix, rot_x, rot_y, rot_z, wrap_pi
@@ -94,12 +95,10 @@ class HexarmController:
         self._u: float | None = None
         self._udot = 0.0
         self._last_t: float | None = None
-        self._x_prof: SepticProfile | None = None
-        self._yaw_prof: SepticProfile | None = None
+        self._x_trk: TargetTracker | None = None
+        self._yaw_trk: TargetTracker | None = None
         self._r_prof: SepticProfile | None = None
         self._y_prof: SepticProfile | None = None
-        self._x_target = None
-        self._yaw_target = None
         self._arm_seq = None
         self._arm_kind = ArmTargetKind.NONE
         self._x_ref = None
@@ -137,41 +136,30 @@ class HexarmController:
 
     def _retarget(self, prof, t, target):
         """A septic from the current reference state to `target`."""
-        T = self.cfg.move_t_s
-        if prof is None:
-            return None
         s = prof.eval(t)
-        return SepticProfile(t, s[0], target, T, s[1], s[2], s[3])
+        return SepticProfile(t, s[0], target, self.cfg.move_t_s, s[1], s[2], s[3])
 
     def _targets(self, t, est, sp, R, r):
-        """Turn setpoint steps into reference profiles (CoM, yaw, joints or tip)."""
+        """Setpoints to references: CoM and yaw through `TargetTracker` (steps get the septic,
+        moving targets are tracked directly), joint and tip targets (new `seq`) a septic."""
         T = self.cfg.move_t_s
-        pos = np.array(sp.pos_ned_m, float)
-        if self._x_prof is None:
+        if self._x_trk is None:
             x_now = np.array(est.pos_ned_m, float)
-            self._x_prof = SepticProfile(t, x_now, x_now, 0.0)
-            yaw_now = _euler_of(R)[2]
-            self._yaw_prof = SepticProfile(t, [yaw_now], [yaw_now], 0.0)
+            self._x_trk = TargetTracker(3)
+            self._x_trk.reset(t, x_now)
+            self._yaw_trk = TargetTracker(1)
+            self._yaw_trk.reset(t, [_euler_of(R)[2]])
             self._r_prof = SepticProfile(t, r, r, 0.0)
-            self._x_target = None
-            self._yaw_target = None
             # (re)starting from the state: the arm target in force is applied again as a move
             self._arm_kind = ArmTargetKind.NONE
             self._arm_seq = None
             self._last_rd = r.copy()
-        cur = self._x_prof.eval(t)[0]
-        if not sp.use_position_xy:
-            pos[0:2] = cur[0:2] + np.array(sp.vel_ned_m_s[0:2]) * self._dt
-        if not sp.use_position_z:
-            pos[2] = cur[2] + sp.vel_ned_m_s[2] * self._dt
-        if self._x_target is None or np.max(np.abs(pos - self._x_target)) > 1e-9:
-            self._x_target = pos
-            self._x_prof = self._retarget(self._x_prof, t, pos)
-        yaw_cur = float(self._yaw_prof.eval(t)[0, 0])
-        yaw_t = yaw_cur + wrap_pi(sp.yaw_rad - yaw_cur)
-        if self._yaw_target is None or abs(wrap_pi(sp.yaw_rad - self._yaw_target)) > 1e-9:
-            self._yaw_target = sp.yaw_rad
-            self._yaw_prof = self._retarget(self._yaw_prof, t, [yaw_t])
+        uxy = sp.use_position_xy
+        self._x_trk.update(t, sp.pos_ned_m, sp.vel_ned_m_s, sp.accel_ned_m_s2,
+                           (uxy, uxy, sp.use_position_z), T)
+        y_ex = float(self._yaw_trk.target_at(t)[0][0])
+        self._yaw_trk.update(t, [y_ex + wrap_pi(sp.yaw_rad - y_ex)], [sp.yaw_rate_rad_s], [0.0],
+                             (True,), T)
         arm = sp.arm
         if arm is not None and arm.kind != ArmTargetKind.NONE and arm.seq != self._arm_seq:
             self._arm_seq = arm.seq
@@ -181,7 +169,9 @@ class HexarmController:
                     r0 = np.asarray(self._last_rd, float)
                     self._r_prof = SepticProfile(t, r0, np.array(arm.joint_rad, float), T)
                     yaw0 = _euler_of(self._Rd)[2]
-                    self._yaw_prof = SepticProfile(t, [yaw0], [yaw0 + wrap_pi(sp.yaw_rad - yaw0)], T)
+                    trk = self._yaw_trk
+                    trk.p = yaw0 + ((trk.p - yaw0 + math.pi) % (2.0 * math.pi) - math.pi)
+                    trk.restart(t, [[yaw0], [0.0], [0.0], [0.0]], T)
                 else:
                     self._r_prof = self._retarget(self._r_prof, t, np.array(arm.joint_rad, float))
                 self._arm_kind = ArmTargetKind.JOINTS
@@ -189,7 +179,7 @@ class HexarmController:
                 if arm.tip_ned_m is not None:
                     y_t = np.array(arm.tip_ned_m, float)
                 else:                     # body offset from the CoM target, axes at this instant
-                    y_t = self._x_target + R @ np.array(arm.tip_frd_m, float)
+                    y_t = self._x_trk.p + R @ np.array(arm.tip_frd_m, float)
                 if self._arm_kind == ArmTargetKind.TIP and self._y_prof is not None:
                     self._y_prof = self._retarget(self._y_prof, t, y_t)
                 else:                     # from the tip reference of the current joint reference
@@ -217,7 +207,7 @@ class HexarmController:
                        + est.omega_frd_rad_s + tuple(r) + tuple(rdot))):
             return self._restart(t)
         R = quat_to_matrix(est.q_ned_frd)
-        if not hasattr(self, "_last_rd") or self._x_prof is None:
+        if not hasattr(self, "_last_rd") or self._x_trk is None:
             self._last_rd = r.copy()
         if sp.kind != SetpointKind.POSITION:
             return self._attitude_mode(t, est, sp, R, r, rdot)
@@ -225,11 +215,11 @@ class HexarmController:
         x = np.array(est.pos_ned_m, float)
         v = np.array(est.vel_ned_m_s, float)
         self._targets(t, est, sp, R, r)
-        xd = self._x_prof.eval(t)
+        xd = self._x_trk.eval(t)
         if self._arm_kind == ArmTargetKind.TIP:
             ref = HexarmReference(xd=xd, tip_d=self._y_prof.eval(t)[0:3])
         else:
-            ref = HexarmReference(xd=xd, yaw_d=self._yaw_prof.eval(t)[0:3, 0],
+            ref = HexarmReference(xd=xd, yaw_d=self._yaw_trk.eval(t)[0:3, 0],
                                   r_d=self._r_prof.eval(t)[0:3])
         if self._u is None:
             self._u = self.model_params.m * float(G_NED[2])
@@ -325,7 +315,7 @@ class HexarmController:
         self._Rd = Rd
         self.last_thrust_n = float(u)
         self.last_attitude_target = (sp.roll_rad, sp.pitch_rad, sp.yaw_rad)
-        self._x_prof = None        # position references restart from the state on return
+        self._x_trk = None         # position references restart from the state on return
         self.last_joint_torque_nm = (float(tau_r[0]), float(tau_r[1]))
         return Wrench(t, (0.0, 0.0, -float(u)), tuple(float(a) for a in tau),
                       self.last_joint_torque_nm)
