@@ -2,9 +2,7 @@
 state, the hexarm controller) is a HEXAROTOR that arms on its tall gear with the arm hanging,
 takes off in GUIDED, holds its hover with LOCAL_POSITION_NED (the system CoM) on the target,
 the joint-torque channels (SERVO_OUTPUT_RAW 7, 8, 1-based) carrying the controller's torques
-around 1500 us. (Landing is not part of it yet: the hexarm controller re-plans a rest-to-rest
-profile for LAND's moving altitude target every step, so the descent crawls at ~2 mm/s; see
-ARM_INTERFACE.md, arm-plant 23:45.)"""
+around 1500 us, then lands (NAV_LAND: LAND_SPEED, touchdown, disarm)."""
 import math
 
 import pytest
@@ -14,7 +12,7 @@ from gcs_scripts.client import M
 pytestmark = pytest.mark.sitl
 
 
-def test_hexarm_ideal_arms_takes_off_and_holds_hover(sitl_factory):
+def test_hexarm_ideal_arms_takes_off_holds_hover_and_lands(sitl_factory):
     s, g = sitl_factory(airframe="hexarm_ideal")
     hb = g.heartbeat() or g.m.wait_heartbeat(timeout=10)
     assert hb.type == M.MAV_TYPE_HEXAROTOR
@@ -36,3 +34,7 @@ def test_hexarm_ideal_arms_takes_off_and_holds_hover(sitl_factory):
     print(f"hexarm_ideal hover: max CoM error {max(errs) * 1000:.2f} mm over 5 s")
     assert max(errs) < 0.02
     assert pwm and all(1400 <= a <= 1600 and 1400 <= b <= 1600 for a, b in pwm)
+    took = g.land(sim_s=30.0)          # 3 m at LAND_SPEED 0.5 m/s + blend + detector
+    print(f"hexarm_ideal: landed and disarmed {took:.1f} s after NAV_LAND")
+    assert g.pos()[2] == pytest.approx(z0, abs=0.03)
+    assert took < 15.0
