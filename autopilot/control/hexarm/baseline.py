@@ -99,7 +99,7 @@ class BaselineLaw:
         Et_wd = E.T @ wd
         e_w = omega - Et_wd
         J = self.J_locked
-        tau = (-g.k_R * e_R - g.k_w * e_w + cross3(omega, J @ omega)
+        tau = (-g.k_R * e_R - g.kw_vec() * e_w + cross3(omega, J @ omega)
                - J @ (cross3(omega, Et_wd) - E.T @ wd_dot))
         # fixed-base gravity load on the joints, sum_i m_i g_body . dp_i/dr
         g_body = R.T @ self.a_g

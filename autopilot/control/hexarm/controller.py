@@ -41,7 +41,8 @@ class HexarmConfig:
 def hexarm_config_from_params(p) -> HexarmConfig:
     return HexarmConfig(
         gains=Prop2Gains(k_x=p["HXA_KX"], k_v=p["HXA_KV"], k_R=p["HXA_KR"], k_w=p["HXA_KW"],
-                         k_r=p["HXA_KJ"], k_rd=p["HXA_KJD"], k_u=p["HXA_KU"], k_ud=p["HXA_KUD"]),
+                         k_r=p["HXA_KJ"], k_rd=p["HXA_KJD"], k_u=p["HXA_KU"], k_ud=p["HXA_KUD"],
+                         k_w_yaw=p["HXA_KW_YAW"]),
         coupling=bool(int(p["ARM_COUPLING"])), mass_scale=float(p["ARM_MASS_SCALE"]),
         move_t_s=float(p["ARM_MOVE_T"]), thrust_min_n=float(p["HXA_U_MIN"]))
 
@@ -300,7 +301,7 @@ class HexarmController:
         S = 0.5 * (E - E.T)
         e_R = np.array([S[2, 1], S[0, 2], S[1, 0]])
         omega = np.array(est.omega_frd_rad_s, float)
-        tau = -g.k_R * e_R - g.k_w * omega
+        tau = -g.k_R * e_R - g.kw_vec() * omega
         if sp.kind == SetpointKind.ATTITUDE:
             u = sp.thrust_norm * self.max_thrust
         else:

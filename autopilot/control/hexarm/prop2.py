@@ -18,7 +18,9 @@ which V-dot collapses to eq. 43, notes 1.6). The heading about alpha comes from 
 
 V (eq. 39) uses Psi(e_R) = 2 k_R ln(1 + |e_R|^2/4) for the attitude term, the form whose
 derivative is exactly k_R e_R'e_w with the Cayley map (notes 1.7 (B)); predicted
-V-dot = -k_v |e_xdot|^2 - k_w |et_w|^2 - k_rd |e_rdot|^2 - k_ud et_u^2 (eq. 43).
+V-dot = -k_v |e_xdot|^2 - et_w'K_w et_w - k_rd |e_rdot|^2 - k_ud et_u^2 (eq. 43).
+K_w = diag(k_w, k_w, k_w_yaw) (body axes): the proof needs only K_w > 0, and the yaw axis's
+small inertia wants a smaller damping gain than roll/pitch with lagging rotors.
 All time derivatives of the references are analytic (`jets`).
 """
 from __future__ import annotations
@@ -46,6 +48,11 @@ class Prop2Gains:
     k_rd: float = 0.3
     k_u: float = 400.0
     k_ud: float = 40.0
+    k_w_yaw: float = -1.0       # k_omega about the body z axis (< 0: k_w); K_w = diag(k_w, k_w, k_w_yaw)
+
+    def kw_vec(self) -> np.ndarray:
+        """diag(K_w) in body FRD: any K_w > 0 keeps V-dot = -et_w'K_w et_w - ... (eq. 43)."""
+        return np.array([self.k_w, self.k_w, self.k_w if self.k_w_yaw < 0.0 else self.k_w_yaw])
 
 
 @dataclass(slots=True)
@@ -84,6 +91,7 @@ class Prop2Law:
         self.g = gains
         self.a_g = np.asarray(a_g, float)
         self.ik = TipIK(model.params)
+        self.kw = gains.kw_vec()
 
     def set_model(self, model: ArmModel):
         self.model = model
@@ -176,7 +184,7 @@ class Prop2Law:
         Re = R @ _E
         uddot = (-g.k_u * e_u - g.k_ud * et_u + u_d2
                  - (e_a @ Re + e_v @ (R @ cross3(omega, _E))) / g.k_u)
-        tau = (-g.k_R * e_R - g.k_w * et_w - cross3(mu, omega) + mdl.C.T @ eu_m + ff[0:3])
+        tau = (-g.k_R * e_R - self.kw * et_w - cross3(mu, omega) + mdl.C.T @ eu_m + ff[0:3])
         quad = 0.5 * np.array([xi @ dM0 @ xi, xi @ dM1 @ xi])
         tau_r = (-g.k_r * e_r - g.k_rd * e_rd - quad + mdl.Mvr.T @ eu_m + ff[3:5])
         terms = (0.5 * g.k_x * float(e_x @ e_x), 2.0 * g.k_R * math.log1p(0.25 * nR2),
@@ -184,6 +192,6 @@ class Prop2Law:
                  0.5 * m * float(e_v @ e_v), 0.5 * float(z @ M @ z), 0.5 * et_u * et_u)
         self.last_v_terms = terms      # (x, R, r, u, xdot, z, udot) parts of V
         V = sum(terms)
-        Vdot = -(g.k_v * float(e_v @ e_v) + g.k_w * float(et_w @ et_w)
+        Vdot = -(g.k_v * float(e_v @ e_v) + float(et_w @ (self.kw * et_w))
                  + g.k_rd * float(e_rd @ e_rd) + g.k_ud * et_u * et_u)
         return Prop2Output(float(uddot), tau, tau_r, V, Vdot, Rd, r_d, u_d, e_x, e_R, e_r)

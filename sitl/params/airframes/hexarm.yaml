@@ -74,9 +74,13 @@ arm:
 
 parameters:
   AHRS_EKF_TYPE: 3
-  # Prop. 2's angular damping for the 35 ms motor lag: the default k_omega = 1.2 N m s (the
-  # notes' ideal-actuator choice) makes the yaw loop k_omega / Jzz ~ 160 rad/s, far beyond the
-  # rotors' 1/0.035 = 28 rad/s: the yaw then rings at the mixer's limits (top rotors at
-  # MOT_SPIN_MIN, bottom ones at full) and the thrust left over holds the hover 0.52 m low.
-  # With 0.3 the truth-state hover holds within 0.9 mm (tests/unit/test_effectiveness.py).
-  HXA_KW: 0.3
+  # Prop. 2's angular damping K_w = diag(HXA_KW, HXA_KW, HXA_KW_YAW) for the 35 ms motor lag:
+  # about z the base alone turns (Jzz 6.7e-3 kg m^2; the hanging arm adds little), so the
+  # notes' k_omega = 1.2 N m s makes the yaw rate loop k_omega / Jzz ~ 180 rad/s, far beyond the
+  # rotors' 1/0.035 = 28 rad/s: the yaw rings at the mixer's limits (top rotors at MOT_SPIN_MIN,
+  # bottom ones at full) and the hover sits 0.52 m low. A scalar 0.3 for all axes cures the yaw
+  # but leaves roll/pitch (locked J ~ 0.04 kg m^2 about the CoM with the arm hanging) at damping
+  # ratio k_w / (2 sqrt(k_R J)) ~ 0.25 (1.0 with 1.2; yaw 0.6 with 0.3): on EKF estimates
+  # the roll then oscillates and the vehicle flips in the take-off. Roll/pitch keep 1.2, yaw 0.3.
+  HXA_KW: 1.2
+  HXA_KW_YAW: 0.3

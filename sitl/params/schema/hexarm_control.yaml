@@ -9,6 +9,7 @@ HXA_KX: {type: float, default: 12.6, min: 0.0, max: 200.0, unit: "N/m", descript
 HXA_KV: {type: float, default: 8.4, min: 0.0, max: 100.0, unit: "N s/m", description: "Velocity damping k_v of alpha (eq. 15)"}
 HXA_KR: {type: float, default: 9.0, min: 0.01, max: 200.0, unit: "N m", description: "Cayley attitude-error gain k_R (Prop. 2)"}
 HXA_KW: {type: float, default: 1.2, min: 0.0, max: 50.0, unit: "N m s", description: "Angular damping k_omega on the modified error (eq. 24)"}
+HXA_KW_YAW: {type: float, default: -1.0, min: -1.0, max: 50.0, unit: "N m s", description: "Angular damping about the body z axis (K_w = diag(HXA_KW, HXA_KW, HXA_KW_YAW)); -1: HXA_KW"}
 HXA_KJ: {type: float, default: 2.0, min: 0.0, max: 100.0, unit: "N m/rad", description: "Joint stiffness k_r (Prop. 2; the baseline's joint PD)"}
 HXA_KJD: {type: float, default: 0.3, min: 0.0, max: 20.0, unit: "N m s/rad", description: "Joint damping k_rdot (Prop. 2; the baseline's joint PD)"}
 HXA_KU: {type: float, default: 400.0, min: 1.0, max: 10000.0, unit: "1/s^2", description: "Thrust-state gain k_u of the dynamic extension (eq. 23)"}
