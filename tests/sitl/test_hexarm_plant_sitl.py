@@ -38,3 +38,27 @@ def test_hexarm_ideal_arms_takes_off_holds_hover_and_lands(sitl_factory):
     print(f"hexarm_ideal: landed and disarmed {took:.1f} s after NAV_LAND")
     assert g.pos()[2] == pytest.approx(z0, abs=0.03)
     assert took < 15.0
+
+
+def test_hexarm_realistic_on_the_ekf_takes_off_and_hovers(sitl_factory):
+    """The realistic `hexarm` (EKF, 35 ms rotor lag, noise, 2 N m joints) over MAVLink: GUIDED
+    take-off to 2 m and a 5 s hover at the GPS-EKF level (no flip). Its LAND tips over on
+    touchdown (tests/unit/test_hexarm_realistic_flight.py, strict xfail): not flown here."""
+    s, g = sitl_factory(airframe="hexarm")
+    g.wait(lambda: "LOCAL_POSITION_NED" in g.last, sim_s=10, what="LOCAL_POSITION_NED")
+    g.sleep_sim(2.0)
+    z0 = g.pos()[2]
+    g.takeoff(2.0, tol=0.3)
+    g.sleep_sim(4.0)
+    errs, att = [], []
+    t_end = g.t_sim + 5.0
+    while g.t_sim < t_end:
+        g.pump(0.05)
+        errs.append(math.dist(g.pos(), (0.0, 0.0, z0 - 2.0)))
+        a = g.last.get("ATTITUDE")
+        if a is not None:
+            att.append(max(abs(a.roll), abs(a.pitch)))
+    print(f"hexarm (EKF) hover: max CoM error {max(errs) * 1000:.0f} mm over 5 s, "
+          f"max tilt {math.degrees(max(att)):.1f} deg")
+    assert max(errs) < 0.3
+    assert att and max(att) < math.radians(10.0)
