@@ -1,6 +1,6 @@
 """The realistic `hexarm` (EKF, 35 ms rotor lag, sensor noise, 2 N m joint motors) in the whole
 autopilot pipeline (OfflineLoop): GUIDED take-off to 2 m, hover, a modest reach (joints to
-(0.6, -0.9) rad and back, ARM_MOVE_T 1 s), LAND (strict xfail: it tips over on touchdown). The arm target goes in beside the
+(0.6, -0.9) rad and back, ARM_MOVE_T 1 s), LAND to disarm (at the airframe's LAND_SPEED 30 cm/s). The arm target goes in beside the
 commander's setpoint (the commander's arm side is arm-mavlink's). pytest -s prints the figures."""
 import dataclasses
 
@@ -84,16 +84,17 @@ def test_hexarm_on_the_ekf_takes_off_hovers_and_reaches(flight):
     assert j_err < 0.05
 
 
-@pytest.mark.xfail(strict=True, reason="measured: LAND descends at LAND_SPEED (est within ~3 cm of "
-                   "the reference) and touches down at ~4.4 s, but on the gear the EKF's height "
-                   "drifts ~0.1 m up and its xy ~5 cm, the law keeps commanding roll/pitch torque at "
-                   "the rotor limits against the ground contact, the joints are pushed off their "
-                   "target (r1 to -0.3 rad; the hanging tip clears the ground by 5 cm) and it tips over ~1.2 s after "
-                   "touchdown, before the land detector's 1 s hold (hexarm_ideal lands and disarms)")
 def test_hexarm_on_the_ekf_lands_and_disarms(flight):
     R, marks, z_ground, L = flight
+    """LAND at the airframe's LAND_SPEED 30 cm/s (at ArduPilot's default 50 cm/s it tips over
+    about 1 s after touchdown on its tall gear: truth state and EKF alike)."""
     land = _phase(R, marks["land"], 1e9)
     disarmed = np.nonzero(land[:, 22] == 0.0)[0]
+    band = (land[:, 9] > z_ground - 1.5) & (land[:, 9] < z_ground - 0.3)
+    rate = np.polyfit(land[band, 0], land[band, 9], 1)[0]
+    land_speed = L.ap.params["LAND_SPEED"] / 100.0
+    print(f"hexarm land: descent {rate:.3f} m/s (LAND_SPEED {land_speed} m/s)")
+    assert rate == pytest.approx(land_speed, rel=0.1)
     print(f"hexarm land: disarmed {land[disarmed[0], 0] - marks['land']:.1f} s after LAND"
           if len(disarmed) else "hexarm land: not disarmed")
     assert len(disarmed) and L.sim.com_ned_m()[2] == pytest.approx(z_ground, abs=0.05)

@@ -84,3 +84,7 @@ parameters:
   # the roll then oscillates and the vehicle flips in the take-off. Roll/pitch keep 1.2, yaw 0.3.
   HXA_KW: 1.2
   HXA_KW_YAW: 0.3
+  # Touchdown at ArduPilot's default LAND_SPEED 50 cm/s on the tall gear tips this airframe over
+  # (35 ms rotor lag; truth state and EKF alike, tests/unit/test_hexarm_realistic_flight.py);
+  # at 30 cm/s (the parameter's minimum) it lands and disarms. hexarm_ideal keeps 50.
+  LAND_SPEED: 30
