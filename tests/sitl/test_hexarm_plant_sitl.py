@@ -40,10 +40,10 @@ def test_hexarm_ideal_arms_takes_off_holds_hover_and_lands(sitl_factory):
     assert took < 15.0
 
 
-def test_hexarm_realistic_on_the_ekf_takes_off_and_hovers(sitl_factory):
+def test_hexarm_realistic_on_the_ekf_takes_off_hovers_and_lands(sitl_factory):
     """The realistic `hexarm` (EKF, 35 ms rotor lag, noise, 2 N m joints) over MAVLink: GUIDED
-    take-off to 2 m and a 5 s hover at the GPS-EKF level (no flip). Its LAND tips over on
-    touchdown (tests/unit/test_hexarm_realistic_flight.py, strict xfail): not flown here."""
+    take-off to 2 m, a 5 s hover at the GPS-EKF level (no flip), NAV_LAND (LAND_SPEED 30 cm/s)
+    to disarm."""
     s, g = sitl_factory(airframe="hexarm")
     g.wait(lambda: "LOCAL_POSITION_NED" in g.last, sim_s=10, what="LOCAL_POSITION_NED")
     g.sleep_sim(2.0)
@@ -62,3 +62,6 @@ def test_hexarm_realistic_on_the_ekf_takes_off_and_hovers(sitl_factory):
           f"max tilt {math.degrees(max(att)):.1f} deg")
     assert max(errs) < 0.3
     assert att and max(att) < math.radians(10.0)
+    took = g.land(sim_s=30.0)
+    print(f"hexarm (EKF): landed and disarmed {took:.1f} s after NAV_LAND")
+    assert took < 15.0
