@@ -2,9 +2,11 @@
 baseline), from (estimate, setpoint) to the base wrench and the joint torques.
 
 Inputs: `Estimate.pos_ned_m`/`vel_ned_m_s` are the system CoM (seed eq. 5-8), `q_ned_frd`/
-`omega_frd_rad_s` the base, `joint_angle_rad`/`joint_rate_rad_s` the encoders. Targets arrive as
-steps (a new `sp.pos_ned_m`, `sp.yaw_rad`, or `ArmTarget.seq`); each becomes a 7th-order
-reference from the current reference state over ARM_MOVE_T seconds (0 = raw step). Tip targets
+`omega_frd_rad_s` the base, `joint_angle_rad`/`joint_rate_rad_s` the encoders. CoM and yaw
+references come from `TargetTracker`: a target step (no feed-forward) or a jump becomes a
+7th-order blend from the current reference state over ARM_MOVE_T seconds (0 = raw step), a
+target moving with feed-forward or a velocity-driven axis (use_position False) is tracked
+directly; a new `ArmTarget.seq` is a 7th-order move of the joints or the tip. Tip targets
 (`ArmTargetKind.TIP`) go through the CoM-relative IK (eq. 29-33), which also sets the heading;
 joint targets keep the heading of `sp.yaw_rad`. ARM_COUPLING selects Prop. 2 (1) or the
 baseline (0); ARM_MASS_SCALE scales the model's link masses (model-mismatch studies).
