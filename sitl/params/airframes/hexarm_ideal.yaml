@@ -36,4 +36,6 @@ arm:
         pwm: {center_us: 1500, us_per_nm: 10}
 parameters:
   AHRS_EKF_TYPE: 10
-  HXA_KW: 1.2                   # the notes' k_omega (ideal motors), not hexarm's lag-tuned 0.3
+  HXA_KW: 1.2                   # the notes' k_omega (ideal motors) on all three axes,
+  HXA_KW_YAW: -1.0              # not hexarm's lag-tuned yaw 0.3
+  LAND_SPEED: 50                # ArduPilot's default (hexarm's 30 is for its rotor lag)
