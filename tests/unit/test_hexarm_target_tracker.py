@@ -57,3 +57,23 @@ def test_a_shaped_moving_target_is_tracked_directly_and_a_new_goal_is_a_jump():
     assert trk.jumps == 0
     assert trk.update(t + DT, p + (0.5, 0.0, 0.0), v, a, (True,) * 3, T)    # 0.5 m off: a jump
     np.testing.assert_allclose(trk.eval(t + DT)[0], p, atol=1e-12)          # continuous
+
+
+def test_a_velocity_axis_reference_is_leashed_to_the_estimate():
+    """A vehicle that stops following a velocity-driven axis (touched down in LAND) is not
+    driven by an error growing without bound: the reference stays LEASH_M from the estimate,
+    and position-driven axes are untouched."""
+    from autopilot.control.hexarm.target_tracker import LEASH_M, TargetTracker
+    trk = TargetTracker(3)
+    trk.reset(0.0, [1.0, 2.0, -1.0])
+    use = (True, True, False)
+    dt, x = 0.004, np.array([1.0, 2.0, -1.0])
+    for k in range(1, 2000):                  # 8 s of LAND at 0.5 m/s onto ground at z = -0.5
+        t = k * dt
+        trk.update(t, (1.0, 2.0, 0.0), (0.0, 0.0, 0.5), (0.0, 0.0, 0.0), use, 1.0)
+        ref = trk.eval(t)[0]
+        x[2] = min(ref[2], -0.5)              # the vehicle follows until the ground stops it
+        trk.leash(t, x, use)
+        assert trk.eval(t)[0][2] - x[2] <= LEASH_M + 1e-12
+    assert trk.eval(t)[0][2] == pytest.approx(-0.5 + LEASH_M)
+    assert tuple(trk.eval(t)[0][:2]) == (1.0, 2.0)

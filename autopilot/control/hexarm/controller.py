@@ -160,6 +160,7 @@ class HexarmController:
         uxy = sp.use_position_xy
         self._x_trk.update(t, sp.pos_ned_m, sp.vel_ned_m_s, sp.accel_ned_m_s2,
                            (uxy, uxy, sp.use_position_z), T)
+        self._x_trk.leash(t, est.pos_ned_m, (uxy, uxy, sp.use_position_z))
         y_ex = float(self._yaw_trk.target_at(t)[0][0])
         self._yaw_trk.update(t, [y_ex + wrap_pi(sp.yaw_rad - y_ex)], [sp.yaw_rate_rad_s], [0.0],
                              (True,), T)

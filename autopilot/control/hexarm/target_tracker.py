@@ -27,6 +27,7 @@ from autopilot.control.hexarm.reference import SepticProfile
 
 JUMP_POS_M = 0.01        # a trajectory sample this far from the last one's extrapolation: a jump
 JUMP_VEL_M_S = 0.05      # (m/s, or rad/s for the yaw) a velocity step bigger than this: a jump
+LEASH_M = 0.2            # a velocity-driven axis's reference stays this close to the estimate
 
 
 class TargetTracker:
@@ -79,6 +80,23 @@ class TargetTracker:
                                  ref_jet[2] - self.a, ref_jet[3])
         self.jumps += 1
         self._out_t = None
+
+    def leash(self, t: float, x, use_pos, max_err: float = LEASH_M) -> bool:
+        """Velocity-driven axes (use_pos False): keep the reference within max_err of the
+        estimate x by moving the target back by the excess, as ArduPilot's position controller
+        limits its position error to a leash: a vehicle that cannot follow (touched down in
+        LAND, pushing against an obstacle) is not driven by an ever-growing error. True if it
+        moved the target."""
+        free = ~np.asarray(use_pos, bool)
+        if not free.any():
+            return False
+        err = self.eval(t)[0] - np.asarray(x, float)
+        excess = np.where(free, np.sign(err) * np.maximum(np.abs(err) - max_err, 0.0), 0.0)
+        if not excess.any():
+            return False
+        self.p = self.p - excess
+        self._out_t = None
+        return True
 
     def update(self, t: float, p, v, a, use_pos, T: float) -> bool:
         """A setpoint sample at t: position p (ignored on axes where use_pos is False),
