@@ -53,6 +53,10 @@ class SensorFrame:
     # tilt servos' measured angles (smart-servo feedback), JSON key "servos":
     # alpha_1..alpha_n then beta_1..beta_n [rad], continuous (not wrapped); () without tilt servos
     servo_angle_rad: tuple[float, ...] = ()
+    # arm joint encoders, JSON key "joints": {"angle": [...], "rate": [...]} (seed 001 sign
+    # convention: r = 0 hanging straight down, positive r1 swings the arm aft); () without an arm
+    joint_angle_rad: tuple[float, ...] = ()
+    joint_rate_rad_s: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,6 +69,9 @@ class Estimate:
     accel_ned_m_s2: Vec3 = (0.0, 0.0, 0.0)   # kinematic acceleration estimate (gravity removed)
     valid_attitude: bool = True
     valid_position: bool = True
+    # arm joints (same tuples as SensorFrame). With an arm, pos/vel are the system CoM.
+    joint_angle_rad: tuple[float, ...] = ()
+    joint_rate_rad_s: tuple[float, ...] = ()
 
 
 class SetpointKind(IntEnum):
@@ -72,6 +79,24 @@ class SetpointKind(IntEnum):
     ATTITUDE = 1      # attitude + collective thrust (STABILIZE)
     ATTITUDE_ALT = 2  # attitude + climb-rate/altitude (ALT_HOLD)
     POSITION = 3      # position (+ optional velocity/accel feed-forward) and yaw
+
+
+class ArmTargetKind(IntEnum):
+    NONE = 0
+    JOINTS = 1
+    TIP = 2
+
+
+@dataclass(frozen=True, slots=True)
+class ArmTarget:
+    """What the arm is asked for: joint angles, or a tip position (local NED of
+    LOCAL_POSITION_NED, or an offset from the CoM in body axes). `seq` grows with every new
+    target the commander sets (the controller starts a new reference on a new seq)."""
+    kind: ArmTargetKind
+    joint_rad: tuple[float, float] = (0.0, 0.0)
+    tip_ned_m: Vec3 | None = None
+    tip_frd_m: Vec3 | None = None
+    seq: int = 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,6 +118,7 @@ class Setpoint:
     q_ned_frd: Quat | None = None            # full-attitude target (omnidirectional airframes)
     omega_ff_frd_rad_s: Vec3 | None = None   # body-rate feed-forward with q_ned_frd (omega_d)
     force_frd_n: Vec3 | None = None          # direct body force (PX4 thrust_body): no position loop
+    arm: ArmTarget | None = None             # airframes with an arm: the held arm target
 
 
 @dataclass(frozen=True, slots=True)
@@ -101,6 +127,7 @@ class Wrench:
     time_s: float
     force_frd_n: Vec3
     torque_frd_nm: Vec3
+    joint_torque_nm: tuple[float, ...] = ()  # arm joint torques (passed through to the arm)
 
 
 class ActuatorCommand(NamedTuple):

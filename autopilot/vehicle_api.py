@@ -43,12 +43,44 @@ class VehicleCapabilities:
     full_attitude: bool = False     # attitude independent of force (omnidirectional): full-pose
     #                                 SET_ATTITUDE_TARGET and mission attitudes (DO_MOUNT_CONTROL)
     n_motors: int = 0               # motors MAV_CMD_INJECT_FAILURE may name (0: none known)
+    n_arm_joints: int = 0           # joints of the airframe's arm (0: no arm): the arm component
+    #                                 (MAVLink compid 140), DO_SET_SERVO / DO_SET_ACTUATOR, tip targets
 
     @staticmethod
     def from_airframe(airframe) -> "VehicleCapabilities":
         """The default for a Commander or GcsService built without a controller (tests)."""
         return VehicleCapabilities(full_attitude=bool(airframe.omnidirectional),
-                                   n_motors=int(airframe.n_rotors))
+                                   n_motors=int(airframe.n_rotors),
+                                   n_arm_joints=arm_joint_count(airframe))
+
+
+def arm_joint_count(airframe) -> int:
+    """Joints of the airframe's `arm` section (0 without one): len(arm.joints) if the parsed
+    component has joints, else its n_joints, else 2 (seed 001's two-link arm)."""
+    comp = getattr(airframe, "component", None)
+    arm = comp("arm") if comp is not None else None
+    if arm is None:
+        return 0
+    joints = getattr(arm, "joints", None)
+    if joints is not None:
+        return len(joints)
+    return int(getattr(arm, "n_joints", 2))
+
+
+@dataclass(frozen=True, slots=True)
+class ArmTelemetry:
+    """The arm's state for telemetry (NAMED_VALUE_FLOAT from compid 140), one snapshot; SI,
+    local NED of LOCAL_POSITION_NED. None = not known (not sent)."""
+    time_s: float
+    joint_rad: tuple[float, ...] = ()             # estimated joint angles (encoders)
+    joint_rate_rad_s: tuple[float, ...] = ()
+    joint_torque_nm: tuple[float, ...] = ()       # commanded by the controller
+    joint_target_rad: tuple[float, ...] | None = None   # r_d(t) tracked now
+    tip_ned_m: tuple[float, float, float] | None = None
+    tip_target_ned_m: tuple[float, float, float] | None = None   # y_d(t) tracked now
+    tip_dist_m: float | None = None               # |tip - base centre|
+    lyapunov_v: float | None = None
+    lyapunov_vdot: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,6 +138,8 @@ class VehicleStatus:
     # controller's attitude target; a callable, evaluated only when ATTITUDE_TARGET is built
     # (status() is built every service call, the message at 2 Hz)
     attitude_target: Callable[[], tuple] | None = None
+    # airframes with an arm: () -> ArmTelemetry, evaluated when arm telemetry is built
+    arm: Callable[[], ArmTelemetry] | None = None
     extra: dict = field(default_factory=dict)
 
 
@@ -171,6 +205,16 @@ class VehicleApi(Protocol):
 
     def terminate_flight(self) -> CommandResult:
         """DO_FLIGHTTERMINATION: stop the motors at once."""
+        ...
+
+    def set_arm_joints(self, joint_rad) -> CommandResult:
+        """Arm joint targets [rad], one per joint, None = unchanged (DO_SET_SERVO,
+        DO_SET_ACTUATOR). Any mode; DENIED outside a joint's range or all None."""
+        ...
+
+    def set_arm_tip(self, tip_ned_m: Vec3 | None, tip_frd_m: Vec3 | None) -> CommandResult:
+        """Arm tip target (SET_POSITION_TARGET_LOCAL_NED to the arm component): local NED
+        position, or offset from the CoM in body FRD. GUIDED only."""
         ...
 
     def inject_fault(self, spec: dict) -> CommandResult:

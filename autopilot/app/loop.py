@@ -39,7 +39,7 @@ from autopilot.estimation.truth import TruthEstimator
 from autopilot.mission.store import MissionStore
 from autopilot.params.store import ParamStore, load_schema
 from autopilot.control.phase import PHASES
-from autopilot.vehicle_api import VehicleCapabilities
+from autopilot.vehicle_api import ArmTelemetry, VehicleCapabilities, arm_joint_count
 from autopilot.types import (ActuatorCommand, AllocatorStatus, MotorState, SensorFrame, Setpoint,
                              SetpointKind)
 from sitl.airframe import Airframe
@@ -120,11 +120,18 @@ class Autopilot:
             stage.configure(self.params)
         self.missions = MissionStore(opts.state_dir)
         caps = VehicleCapabilities(full_attitude=self.controller.accepts_full_attitude,
-                                   n_motors=airframe.n_rotors)
+                                   n_motors=airframe.n_rotors,
+                                   n_arm_joints=arm_joint_count(airframe))
         self.commander = Commander(airframe, self.params, origin, self.estimator.name,
                                    missions=self.missions, capabilities=caps)
         self.commander.estimator_report = self._estimator_report
         self.commander.attitude_target = self._attitude_target
+        self._has_arm = caps.n_arm_joints > 0
+        self._last_est = None
+        self._last_wrench = None
+        self._tip_reach = None                   # (r) -> |tip - base centre|, built on first use
+        if self._has_arm:
+            self.commander.arm_telemetry = self._arm_telemetry
         self._report_cache = (-1.0, None)
         self.params.on_change(self._param_changed)
         from autopilot.logs import open_logs
@@ -211,6 +218,50 @@ class Autopilot:
         tmax = self.af.max_thrust_n()
         return q, tuple(w), (ctl.last_thrust_n / tmax if tmax > 0 else 0.0)
 
+    def _arm_telemetry(self) -> ArmTelemetry | None:
+        """The arm's state for the arm component's NAMED_VALUE_FLOATs, built on demand (the
+        telemetry rate): the estimate's joints, the wrench's joint torques and the controller's
+        telemetry attributes (control/hexarm, ARM_INTERFACE.md; missing ones are not sent)."""
+        est, wr, ctl = self._last_est, self._last_wrench, self.controller
+        if est is None:
+            return None
+
+        def vec(name):
+            v = getattr(ctl, name, None)
+            return tuple(float(x) for x in v) if v is not None and len(v) else None
+
+        def num(name):
+            v = getattr(ctl, name, None)
+            return float(v) if v is not None else None
+        r = tuple(est.joint_angle_rad)
+        return ArmTelemetry(
+            time_s=est.time_s, joint_rad=r, joint_rate_rad_s=tuple(est.joint_rate_rad_s),
+            joint_torque_nm=tuple(wr.joint_torque_nm) if wr is not None else (),
+            joint_target_rad=vec("last_joint_target_rad"), tip_ned_m=vec("last_tip_ned_m"),
+            tip_target_ned_m=vec("last_tip_target_ned_m"), tip_dist_m=self._tip_dist(r),
+            lyapunov_v=num("last_lyapunov_v"), lyapunov_vdot=num("last_lyapunov_vdot"))
+
+    def _tip_dist(self, r) -> float | None:
+        """|tip - base centre| [m] at joint angles r: the arm model's forward kinematics
+        (control/hexarm/model.py tip_frd, eq. 26-28) plus the shoulder offset; None if the
+        model is not available."""
+        if self._tip_reach is None:
+            try:
+                from autopilot.control.hexarm.model import ArmModelParams, tip_frd
+                params = ArmModelParams.from_airframe(self.af)
+                import numpy as np
+                sh = np.asarray(params.shoulder_frd, float)
+                self._tip_reach = lambda q: float(np.linalg.norm(sh + np.asarray(
+                    tip_frd(params, np.asarray(q, float)), float)))
+            except Exception:                        # no model (yet): not reported
+                self._tip_reach = False
+        if not self._tip_reach or len(r) < 2:
+            return None
+        try:
+            return self._tip_reach(r)
+        except Exception:
+            return None
+
     # ---------------------------------------------------------------- one step
     def step(self, frame: SensorFrame) -> ActuatorCommand:
         """The pipeline for one lockstep frame (see module docstring)."""
@@ -224,6 +275,11 @@ class Autopilot:
         self.out, self.status = self.allocator.allocate(wrench, phase, fb,
                                                         motor_state(sp, cm.armed))
         self._record(frame, est, sp, wrench, self.out, self.status)
+        if self._has_arm:
+            self._last_est, self._last_wrench = est, wrench
+            ctl = self.controller
+            cm.note_arm_clamp(bool(getattr(ctl, "tip_clamped", False)),
+                              str(getattr(ctl, "last_clamp_reason", "") or ""))
         return self.out
 
     def _record(self, frame, est, sp, wrench, out, status) -> None:

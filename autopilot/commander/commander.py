@@ -14,9 +14,11 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
+from dataclasses import replace as _replace
 
 from autopilot.commander import geofence as gf
 from autopilot.commander import mission_exec as mx
+from autopilot.commander.arm import ArmConfig, ArmTargets
 from autopilot.commander.config import FailsafeConfig, ModeConfig
 from autopilot.commander.failsafe import (BRAKE_LAND, LAND, RTL, TERMINATE, FailsafeState,
                                           batt_action, fence_action)
@@ -26,8 +28,8 @@ from autopilot.commander.modes.base import Mode
 from autopilot.commander.modes.context import ModeContext
 from autopilot.commander.prearm import prearm_failures
 from autopilot.commander.vehicles import mode_table_for
-from autopilot.types import (Estimate, GpsSample, LandedState, SensorFrame, Setpoint,
-                             SetpointKind, Vec3)
+from autopilot.types import (ArmTargetKind, Estimate, GpsSample, LandedState, SensorFrame,
+                             Setpoint, SetpointKind, Vec3)
 from autopilot.vehicle_api import (CommandResult, MavResult, SensorHealth, VehicleCapabilities,
                                    VehicleStatus)
 from sitl.airframe import Airframe
@@ -133,6 +135,14 @@ class Commander:
         self.detected_actuator_failures: frozenset[int] = frozenset()  # found by the allocator
         self._alloc_failed: frozenset[int] = frozenset()   # rotors out of the allocation
         self._fs_check_t = 0.0
+        # the arm (issue #10; commander/arm.py): the held target, put on every Setpoint
+        n_arm = self.caps.n_arm_joints
+        self.arm_cfg = ArmConfig.from_params(params, n_arm) if n_arm else None
+        self.arm_targets = ArmTargets(n_arm) if n_arm else None
+        self.arm_telemetry = lambda: None           # set by the loop: () -> ArmTelemetry
+        self._arm_clamp_said = -math.inf             # sim time of the last clamp STATUSTEXT
+        self._arm_clamped = False
+        ctx.set_servo = self.set_arm_servo
 
     # ------------------------------------------------------------------ shared state
     # the modes' state lives in the ModeContext; these are the commander's views of it
@@ -206,6 +216,8 @@ class Commander:
         """A parameter changed: the SI configs are built again (never converted per step)."""
         self.cfg = self.ctx.cfg = ModeConfig.from_params(self.p)
         self.fs_cfg = FailsafeConfig.from_params(self.p)
+        if self.arm_cfg is not None and name.startswith(("ARM_J", "SERVO")):
+            self.arm_cfg = ArmConfig.from_params(self.p, self.caps.n_arm_joints)
 
     def _sticks_now(self):
         if self._sticks is None or self.wall() - self._sticks_wall > STICK_TIMEOUT_WALL_S:
@@ -326,6 +338,10 @@ class Commander:
             ctx.takeoff_alt_ned = None
         new.enter()
         self.say(6, f"Mode {self._entry.name}")
+        roles = self.modes.roles
+        if self.arm_targets is not None and m not in (roles.guided, roles.auto) \
+                and self.arm_targets.release_world_tip(self._arm_present()):
+            self.say(5, "Arm: tip target released, holding the joints")
 
     def land(self) -> CommandResult:
         if not self.ctx.est_health.get("attitude", False):
@@ -420,6 +436,69 @@ class Commander:
         else:
             ctx.yaw_sp = wrap_pi(yaw_rad)
         return CommandResult.ok()
+
+    # ------------------------------------------------------------------ the arm
+    def _arm_present(self) -> tuple[float, ...]:
+        """The joints' present reference: the joint target if one is held, else the
+        controller's r_d(t), else the measured angles."""
+        t = self.arm_targets.target
+        if t.kind == ArmTargetKind.JOINTS:
+            return t.joint_rad
+        tel = self.arm_telemetry()
+        if tel is not None and tel.joint_target_rad:
+            return tuple(tel.joint_target_rad)
+        est = self.ctx.est
+        return tuple(est.joint_angle_rad) if est is not None else ()
+
+    def set_arm_joints(self, joint_rad) -> CommandResult:
+        """DO_SET_SERVO / DO_SET_ACTUATOR (any mode, armed or not: ArduPilot's servo
+        semantics); values [rad], None = unchanged. DENIED without an arm / out of range."""
+        if self.arm_targets is None:
+            return CommandResult(MavResult.UNSUPPORTED, "Arm: this airframe has no arm")
+        vals = []
+        for v in joint_rad:
+            if v is None:
+                vals.append(None)
+            elif not isinstance(v, (int, float)):
+                return CommandResult(MavResult.DENIED, "Arm: bad joint value")
+            else:
+                vals.append(float(v))
+        return self.arm_targets.set_joints(self.arm_cfg, vals, self._arm_present())
+
+    def set_arm_servo(self, channel: int, pwm: float) -> CommandResult:
+        """DO_SET_SERVO (commands and mission items): PWM on a joint's output channel."""
+        if self.arm_cfg is None:
+            return CommandResult(MavResult.UNSUPPORTED, "Arm: this airframe has no arm")
+        j = self.arm_cfg.joint_of_servo(int(channel)) if _finite(channel) else None
+        if j is None:
+            chans = ", ".join(str(x.servo) for x in self.arm_cfg.joints)
+            return CommandResult(MavResult.DENIED, f"Servo {channel}: not an arm channel ({chans})")
+        try:
+            rad = self.arm_cfg.joints[j].pwm_to_rad(float(pwm))
+        except (ValueError, TypeError) as exc:
+            return CommandResult(MavResult.DENIED, f"Servo {channel}: {exc}")
+        vals = [None] * len(self.arm_cfg.joints)
+        vals[j] = rad
+        return self.set_arm_joints(vals)
+
+    def set_arm_tip(self, tip_ned_m: Vec3 | None, tip_frd_m: Vec3 | None) -> CommandResult:
+        """SET_POSITION_TARGET_LOCAL_NED to the arm: a tip target, GUIDED only (as any
+        streamed target); the controller clamps it to the workspace."""
+        if self.arm_targets is None:
+            return CommandResult(MavResult.UNSUPPORTED, "Arm: this airframe has no arm")
+        if not self._mode_obj.accepts_guided_targets:
+            return CommandResult(MavResult.DENIED,
+                                 f"Arm tip target ignored: not in {self._guided_name()}")
+        return self.arm_targets.set_tip(tip_ned_m, tip_frd_m)
+
+    def note_arm_clamp(self, clamped: bool, reason: str) -> None:
+        """The controller clamped the tip target to the workspace: a STATUSTEXT when it starts,
+        then at most one every 5 s (sim) while it lasts."""
+        if clamped and (not self._arm_clamped or self.time_s - self._arm_clamp_said >= 5.0):
+            self._arm_clamp_said = self.time_s
+            self.say(4, f"Arm: tip target clamped: {reason}" if reason
+                     else "Arm: tip target clamped to the workspace")
+        self._arm_clamped = bool(clamped)
 
     # ------------------------------------------------------------------ missions
     def _plan_changed(self, mission_type: int) -> None:
@@ -689,6 +768,7 @@ class Commander:
             fence_breached=self.fs.fence_breach,
             setpoint=self._last_sp if self.armed else None,
             attitude_target=self.attitude_target if self.armed else None,
+            arm=self.arm_telemetry if self.arm_targets is not None else None,
             extra={"span_v": span, "ekf": self.estimator_report()})
 
     # ------------------------------------------------------------------ per step
@@ -716,7 +796,8 @@ class Commander:
             self._check_failsafes()
         if not self.armed:
             self.landed_state = LandedState.ON_GROUND
-            return self._with_attitude(Setpoint(frame.time_s, SetpointKind.IDLE), dt)
+            sp = self._with_attitude(Setpoint(frame.time_s, SetpointKind.IDLE), dt)
+            return sp if self.arm_targets is None else _replace(sp, arm=self.arm_targets.target)
         ctx.sticks = self._sticks_now()
         sp = self._mode_obj.update(dt)
         self._update_landed(sp)
@@ -725,6 +806,8 @@ class Commander:
                 self._disarm("Disarming: landed")
             sp = Setpoint(frame.time_s, SetpointKind.IDLE)
         sp = self._with_attitude(sp, dt)
+        if self.arm_targets is not None:
+            sp = _replace(sp, arm=self.arm_targets.target)
         self._last_sp = sp
         return sp
 

@@ -22,6 +22,9 @@ that follow a NAV item run when the vehicle moves on to them:
                       waypoints, ROI, CONDITION_YAW]; param7 (mount mode) ignored, as ArduPilot
                       stores only the angles. A later CONDITION_YAW or ROI replaces the yaw.
   CONDITION_DELAY 112 simplified: holds param1 seconds before the next item
+  DO_SET_SERVO 183    airframes with an arm only (upload refuses it otherwise): param1 = a joint's
+                      output channel (9, 10), param2 = PWM; the joint moves when the mission
+                      reaches the item (commander/arm.py maps the PWM over the joint range)
 Positions: GLOBAL frames are AMSL, GLOBAL_RELATIVE_ALT (and TERRAIN, treated as relative) are
 above home. A lat/lon of 0/0 means "here" (as ArduPilot). NaN parameters take their default.
 """
@@ -39,6 +42,7 @@ NAV_RTL, NAV_LAND, NAV_TAKEOFF, NAV_DELAY = 20, 21, 22, 93
 DO_JUMP, DO_CHANGE_SPEED, DO_SET_HOME = 177, 178, 179
 DO_SET_ROI, DO_SET_ROI_LOCATION, DO_SET_ROI_NONE = 201, 195, 197
 DO_MOUNT_CONTROL = 205
+DO_SET_SERVO = 183
 CONDITION_YAW, CONDITION_DELAY = 115, 112
 NAV_COMMANDS = {NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TURNS, NAV_LOITER_TIME, NAV_RTL,
                 NAV_LAND, NAV_TAKEOFF, NAV_DELAY, CONDITION_DELAY}
@@ -97,6 +101,7 @@ class MissionRunner:
         # DO_MOUNT_CONTROL body attitude (roll, pitch, yaw or None) [rad]; None = level
         self.attitude: tuple[float, float, float | None] | None = None
         self.attitude_yaw_cmd: float | None = None    # its yaw, for the commander to apply
+        self.servo_cmds: list[tuple[int, float]] = []  # DO_SET_SERVO (channel, PWM) to apply
         self._resume = False
 
     # ------------------------------------------------------------------ plan changes
@@ -234,6 +239,8 @@ class MissionRunner:
             self.attitude_yaw_cmd = yaw
             if yaw is not None:
                 self.roi = None
+        elif c == DO_SET_SERVO:
+            self.servo_cmds.append((int(it.param(1, 0.0)), it.param(2, math.nan)))
         elif c == CONDITION_YAW:
             self.roi = None
             self._attitude_yaw_free()

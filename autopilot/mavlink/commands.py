@@ -122,6 +122,8 @@ class CommandDispatcher:
             M.MAV_CMD_DO_SET_STANDARD_MODE: self._set_standard_mode,
             M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: self._reboot,
             M.MAV_CMD_INJECT_FAILURE: self._inject_failure,
+            M.MAV_CMD_DO_SET_SERVO: self.do_set_servo,
+            M.MAV_CMD_DO_SET_ACTUATOR: self.do_set_actuator,
         }
 
     # -- entry -------------------------------------------------------------------------------
@@ -346,6 +348,52 @@ class CommandDispatcher:
         # p1: 0 reload params.parm, 1 save, 2 reset to defaults (ParamService.storage_command)
         result, reason = self.ctx.params.storage_command(c.p[0])
         return Outcome(result, reason)
+
+    # -- the arm (docs/mavlink.md "Arm"; maps: commander/arm.py) ------------------------------
+    def do_set_servo(self, c: Cmd, status, link) -> Outcome:
+        """MAV_CMD_DO_SET_SERVO: p1 output channel (a joint's: 9, 10), p2 PWM [us] over the
+        joint's range (SERVOn_MIN/TRIM/MAX). No arm: UNSUPPORTED (no servo outputs)."""
+        cfg = self.ctx.arm_config()
+        if cfg is None:
+            return Outcome(MavResult.UNSUPPORTED, "Servo: this airframe has no servo outputs")
+        ch, pwm = c.p[0], c.p[1]
+        if not _finite(ch) or ch != int(ch):
+            return Outcome(MavResult.DENIED, "Servo: bad channel")
+        j = cfg.joint_of_servo(int(ch))
+        if j is None:
+            chans = ", ".join(str(x.servo) for x in cfg.joints)
+            return Outcome(MavResult.DENIED, f"Servo {int(ch)}: not an arm channel ({chans})")
+        try:
+            rad = cfg.joints[j].pwm_to_rad(float(pwm))
+        except ValueError as exc:
+            return Outcome(MavResult.DENIED, f"Servo {int(ch)}: {exc}")
+        vals = [None] * len(cfg.joints)
+        vals[j] = rad
+        return _from_result(self.vehicle.set_arm_joints(vals))
+
+    def do_set_actuator(self, c: Cmd, status, link) -> Outcome:
+        """MAV_CMD_DO_SET_ACTUATOR: p1, p2 = joints 1, 2 normalized to [-1, 1] over each joint's
+        range, NaN = unchanged; p7 = actuator set index, only 0 (actuators 1-6); p3-p6 are not
+        assigned (ignored). All NaN or out of [-1, 1]: DENIED."""
+        cfg = self.ctx.arm_config()
+        if cfg is None:
+            return Outcome(MavResult.UNSUPPORTED, "Actuator: this airframe has no actuators")
+        p7 = c.p[6]
+        if _finite(p7) and p7 != 0:
+            return Outcome(MavResult.DENIED, f"Actuator: no actuator set {p7:g} (only 0)")
+        vals = []
+        for j, joint in enumerate(cfg.joints):
+            v = c.p[j]
+            if _nan(v):
+                vals.append(None)
+                continue
+            try:
+                vals.append(joint.norm_to_rad(float(v)))
+            except ValueError as exc:
+                return Outcome(MavResult.DENIED, f"Actuator {j + 1}: {exc}")
+        if all(v is None for v in vals):
+            return Outcome(MavResult.DENIED, "Actuator: no value given (all NaN)")
+        return _from_result(self.vehicle.set_arm_joints(vals))
 
     # -- simulation ----------------------------------------------------------------------------
     def _inject_failure(self, c: Cmd, status, link) -> Outcome:

@@ -212,3 +212,22 @@ def attitude_thrust_body(msg):
     payload = bytes(buf[_MAVLINK2_HEADER_LEN:_MAVLINK2_HEADER_LEN + plen])
     tail = payload[base:base + _THRUST_BODY.size].ljust(_THRUST_BODY.size, b"\0")
     return _check(_THRUST_BODY.unpack(tail), 1.0, "thrust_body")
+
+
+ARM_TIP_LIMIT_M = 1000.0          # tip targets: anything farther from the origin / CoM is nonsense
+
+
+def arm_tip_target(msg):
+    """SET_POSITION_TARGET_LOCAL_NED addressed to the arm component -> (tip_ned, tip_frd), one
+    of them None: MAV_FRAME_LOCAL_NED = the tip position in the frame of LOCAL_POSITION_NED,
+    MAV_FRAME_BODY_FRD = the tip offset from the CoM in body axes. The position must be set
+    (type_mask bits 0-2 clear); velocity / acceleration / yaw fields are not used (the controller
+    makes the reference trajectory, ARM_MOVE_T)."""
+    frame, tm = int(msg.coordinate_frame), int(msg.type_mask)
+    if frame not in (M.MAV_FRAME_LOCAL_NED, M.MAV_FRAME_BODY_FRD):
+        raise FrameError(f"arm tip target: unsupported frame {frame} (LOCAL_NED 1, BODY_FRD 12)")
+    if tm & _POS_IGNORE:
+        raise FrameError("arm tip target: position ignored in type_mask")
+    pos = _check((float(msg.x), float(msg.y), float(msg.z)), ARM_TIP_LIMIT_M
+                 if frame == M.MAV_FRAME_BODY_FRD else MAX_RANGE_M, "arm tip position")
+    return (pos, None) if frame == M.MAV_FRAME_LOCAL_NED else (None, pos)

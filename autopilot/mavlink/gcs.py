@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import time
 
+from autopilot.commander.arm import ArmConfig
 from autopilot.commander.mode_table import ModeTable
 from autopilot.commander.vehicles import mode_table_for
 from autopilot.mavlink import signing
+from autopilot.mavlink.arm_component import ArmComponent
 from autopilot.mavlink.commands import (SEV_WARNING, CommandDispatcher, Outcome, cmd_from_int,
                                         cmd_from_long)
 from autopilot.mavlink.dialect import mavlink as M
@@ -29,6 +31,7 @@ from autopilot.mission.store import MissionStore
 from autopilot.vehicle_api import VehicleCapabilities
 
 _MISSION_TYPES = MissionService.MESSAGE_TYPES
+_OURS = (1, 140)                  # our components' compids (the vehicle, the arm)
 
 
 class GcsService:
@@ -59,6 +62,15 @@ class GcsService:
             ln.tap = tlog.tap if tlog is not None else None
         self.commands = CommandDispatcher(vehicle, self)
         self.params = ParamService(params, self)
+        # the arm (airframes with one): its own component, compid 140 (arm_component.py)
+        self._arm_cfg: ArmConfig | None = None
+        self._arm_params = params
+        self.arm = None
+        if self.capabilities.n_arm_joints:
+            self._arm_cfg = ArmConfig.from_params(params, self.capabilities.n_arm_joints)
+            params.on_change(self._arm_param_changed)
+            self.arm = ArmComponent(self)
+        self.ident.arm_config = self.arm_config
         self.status = None
         self._hb_state = None
         self._home_sent = None           # the home last pushed (ArduPilot sends MSG_HOME on set)
@@ -112,7 +124,7 @@ class GcsService:
                     h = handlers.get(m.get_type())
                     if h is None:
                         continue
-                    if m.get_srcSystem() == self.sysid and m.get_srcComponent() == 1:
+                    if m.get_srcSystem() == self.sysid and m.get_srcComponent() in _OURS:
                         continue                               # our own echo
                     try:
                         h(ln, m, status, now)
@@ -122,6 +134,8 @@ class GcsService:
             self._signing_check_wall = now
             for ln in self.links:
                 signing.keep_timestamp_current(ln.mav)
+                for enc in ln.component_encoders.values():
+                    signing.keep_timestamp_current(enc)
         try:
             self.mission_protocol.service(status, now)
         except Exception as exc:
@@ -149,6 +163,15 @@ class GcsService:
     def close(self) -> None:
         for ln in self.links:
             ln.close()
+
+    def arm_config(self) -> ArmConfig | None:
+        """The arm's joint ranges and PWM maps (commander/arm.py); None without an arm."""
+        return self._arm_cfg
+
+    def _arm_param_changed(self, name: str, value: float) -> None:
+        if name.startswith(("ARM_J", "SERVO")):
+            self._arm_cfg = ArmConfig.from_params(self._arm_params,
+                                                  self.capabilities.n_arm_joints)
 
     # -- sending -------------------------------------------------------------------------------
     def _send_due(self, status, now: float) -> None:
@@ -199,6 +222,8 @@ class GcsService:
                             built[mid] = msg
                         if msg is not None:
                             ln.send(msg)
+        if self.arm is not None:
+            self.arm.send_due(status, now)
         p = self.params
         if p.active_dumps or p._changed:
             p.service(now)
@@ -216,6 +241,10 @@ class GcsService:
             ln.last_gcs_heartbeat_wall = now
 
     def _on_command(self, ln, m, status, now) -> None:
+        if self.arm is not None and m.target_system in (0, self.sysid) \
+                and self.arm.addressed(m):
+            self.arm.on_command(ln, m, status, now)
+            return
         if not self._for_us(m):
             return
         cmd = cmd_from_long(m) if m.get_type() == "COMMAND_LONG" else cmd_from_int(m)
@@ -266,7 +295,7 @@ class GcsService:
         """Handle messages polled outside service() (mission transfer bursts)."""
         for m in msgs:
             h = self._handlers.get(m.get_type())
-            if h is None or (m.get_srcSystem() == self.sysid and m.get_srcComponent() == 1):
+            if h is None or (m.get_srcSystem() == self.sysid and m.get_srcComponent() in _OURS):
                 continue
             try:
                 h(ln, m, status, now)
@@ -274,6 +303,10 @@ class GcsService:
                 self._fail(exc, m)
 
     def _on_target(self, ln, m, status, now) -> None:
+        if self.arm is not None and m.get_type() == "SET_POSITION_TARGET_LOCAL_NED" \
+                and m.target_system in (0, self.sysid) and self.arm.addressed(m):
+            self.arm.on_target(ln, m, status, now)
+            return
         if not self._for_us(m):
             return
         try:

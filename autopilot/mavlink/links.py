@@ -65,6 +65,7 @@ class Link:
         self.sysid = sysid
         self.wall = wall_clock
         self.mav = mavlink.MAVLink(self, sysid, 1)    # encoder: `self.write` gets the bytes
+        self.component_encoders: dict[int, "mavlink.MAVLink"] = {}   # other compids (send_as)
         self.rx_msgs = 0
         self.rx_bad = 0
         self.tx_msgs = 0
@@ -80,7 +81,10 @@ class Link:
     def set_signing(self, key: bytes | None, timestamp: int, link_id: int) -> None:
         """Sign outgoing and require signed incoming packets with `key` (None: off)."""
         self.signing_key = key
+        self._signing = (key, timestamp, link_id)
         signing.configure_encoder(self.mav, key, timestamp, link_id)
+        for enc in self.component_encoders.values():
+            signing.configure_encoder(enc, key, timestamp, link_id)
         for parser in getattr(self, "_parsers", {}).values():
             signing.configure_parser(parser, key, timestamp)
 
@@ -89,6 +93,23 @@ class Link:
         """Pack and send one message; False (never an exception) on any failure."""
         try:
             self.mav.send(msg)
+            self.tx_msgs += 1
+            return True
+        except Exception:
+            self.tx_errors += 1
+            return False
+
+    def send_as(self, compid: int, msg) -> bool:
+        """send() from another component of this system (its own encoder: sequence numbers
+        per component, signed like the link)."""
+        enc = self.component_encoders.get(compid)
+        if enc is None:
+            enc = self.component_encoders[compid] = mavlink.MAVLink(self, self.sysid, compid)
+            if self.signing_key is not None:
+                key, ts, link_id = self._signing
+                signing.configure_encoder(enc, key, max(ts, self.mav.signing.timestamp), link_id)
+        try:
+            enc.send(msg)
             self.tx_msgs += 1
             return True
         except Exception:

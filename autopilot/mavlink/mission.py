@@ -79,6 +79,9 @@ COMMANDS = {MISSION: MISSION_COMMANDS, FENCE: FENCE_COMMANDS, RALLY: RALLY_COMMA
 # Mission commands only omnidirectional airframes accept: DO_MOUNT_CONTROL = the body attitude
 # (commander/mission_exec.py); for other airframes (no mount either) they are UNSUPPORTED.
 OMNI_MISSION_COMMANDS = frozenset((M.MAV_CMD_DO_MOUNT_CONTROL,))
+# Mission commands only airframes with an arm accept: DO_SET_SERVO on a joint's channel moves the
+# joint when the mission reaches the item (commander/arm.py maps the PWM); UNSUPPORTED otherwise.
+ARM_MISSION_COMMANDS = frozenset((M.MAV_CMD_DO_SET_SERVO,))
 ATTITUDE_LIMIT_DEG = 360.0
 # Mission commands whose x/y/z are a location (validated as lat/lon/alt in global frames).
 POSITIONAL = frozenset((
@@ -156,20 +159,30 @@ def _u(v, hi: int) -> int:
 
 # -- validation / conversion -------------------------------------------------------------------
 def item_from_msg(m, mtype: int, count: int, legacy: bool,
-                  omni: bool = False) -> tuple[int, MissionItem | None]:
+                  omni: bool = False, arm=None) -> tuple[int, MissionItem | None]:
     """MISSION_ITEM(_INT) -> (MAV_MISSION_RESULT, MissionItem or None). NaN params 1-4 are
     allowed ("default"); everything else must make sense for the plan type. `omni`: the
-    airframe is omnidirectional (OMNI_MISSION_COMMANDS allowed)."""
+    airframe is omnidirectional (OMNI_MISSION_COMMANDS allowed); `arm`: its ArmConfig
+    (commander/arm.py) if it has an arm (ARM_MISSION_COMMANDS allowed, checked against it)."""
     frame, cmd = int(m.frame), int(m.command)
     if frame not in SUPPORTED_FRAMES or (mtype != MISSION and frame not in POSITION_FRAMES):
         return UNSUPPORTED_FRAME, None
     if cmd not in COMMANDS[mtype] and not (
-            omni and mtype == MISSION and cmd in OMNI_MISSION_COMMANDS):
+            omni and mtype == MISSION and cmd in OMNI_MISSION_COMMANDS) and not (
+            arm is not None and mtype == MISSION and cmd in ARM_MISSION_COMMANDS):
         return UNSUPPORTED, None
     p = [float(m.param1), float(m.param2), float(m.param3), float(m.param4)]
     for i, v in enumerate(p):
         if math.isinf(v):
             return INVALID_PARAMS[i], None
+    if cmd == M.MAV_CMD_DO_SET_SERVO:                    # p1 channel (a joint's), p2 PWM
+        j = arm.joint_of_servo(int(p[0])) if _finite(p[0]) and p[0] == int(p[0]) else None
+        if j is None:
+            return INVALID_PARAMS[0], None
+        try:
+            arm.joints[j].pwm_to_rad(p[1])
+        except ValueError:
+            return INVALID_PARAMS[1], None
     if cmd == M.MAV_CMD_DO_MOUNT_CONTROL:                # pitch, roll, yaw [deg]; NaN = default
         for i in range(3):
             if math.isfinite(p[i]) and abs(p[i]) > ATTITUDE_LIMIT_DEG:
@@ -471,7 +484,8 @@ class MissionService:
             self._request(up, now)
             return
         result, item = item_from_msg(m, mtype, up.count, legacy,
-                                     omni=self.ctx.capabilities.full_attitude)
+                                     omni=self.ctx.capabilities.full_attitude,
+                                     arm=self.ctx.arm_config())
         if result != ACCEPTED:
             del self._uploads[mtype]
             self.uploads_failed += 1

@@ -62,8 +62,13 @@ STREAMABLE = frozenset(BUILDERS) - {M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, HEARTBEA
 class LinkStreams:
     """Rates and due times of one link. Intervals in seconds (sim; heartbeat: wall)."""
 
-    def __init__(self, heartbeat_interval_s: float = 1.0):
-        self.intervals: dict[int, float] = {m: 1.0 / hz for m, hz in DEFAULT_RATES_HZ.items()}
+    def __init__(self, heartbeat_interval_s: float = 1.0, defaults: dict | None = None,
+                 streamable: frozenset | None = None):
+        """`defaults` (id -> Hz) and `streamable` (ids a client may rate): the vehicle's
+        (DEFAULT_RATES_HZ, STREAMABLE) unless another component's (the arm's) are given."""
+        self.defaults = DEFAULT_RATES_HZ if defaults is None else defaults
+        self.streamable = STREAMABLE if streamable is None else streamable
+        self.intervals: dict[int, float] = {m: 1.0 / hz for m, hz in self.defaults.items()}
         self.next_due: dict[int, float] = {}
         self.next_min = -math.inf            # earliest due time of any stream (fast idle path)
         self.last_t: float | None = None
@@ -89,12 +94,12 @@ class LinkStreams:
                 return MavResult.DENIED       # a slower/stopped heartbeat would drop the link
             self.next_heartbeat_wall = -math.inf
             return MavResult.ACCEPTED
-        if msg_id not in STREAMABLE:
+        if msg_id not in self.streamable:
             return MavResult.UNSUPPORTED
         if interval_us == -1:
             self.intervals.pop(msg_id, None)
         elif interval_us == 0:
-            hz = DEFAULT_RATES_HZ.get(msg_id)
+            hz = self.defaults.get(msg_id)
             if hz:
                 self.intervals[msg_id] = 1.0 / hz
             else:
@@ -110,7 +115,7 @@ class LinkStreams:
         """MESSAGE_INTERVAL.interval_us: -1 disabled, 0 not available, else microseconds."""
         if msg_id == HEARTBEAT_ID:
             return int(round(self.hb_interval_s * 1e6))
-        if msg_id not in STREAMABLE:
+        if msg_id not in self.streamable:
             return 0
         iv = self.intervals.get(msg_id)
         return -1 if iv is None else int(round(iv * 1e6))

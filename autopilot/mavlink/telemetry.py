@@ -81,6 +81,7 @@ class Identity:
     wall_time: callable = field(default=time.time)   # SYSTEM_TIME.time_unix_usec
     modes: ModeTable = field(default_factory=lambda: mode_table_for("copter"))
     missions: "MissionService | None" = None   # GcsService's (MISSION_CURRENT)
+    arm_config: callable = field(default=lambda: None)   # GcsService's: the arm's PWM maps
 
     def __post_init__(self):
         if not self.uid:
@@ -335,8 +336,16 @@ def rc_channels(status, ident: Identity):
 
 
 def servo_output_raw(status, ident: Identity):
+    """The outputs sent to the physics (motors first), channels 1-16; with an arm, each joint's
+    channel (9, 10) shows the measured joint angle through its SERVOn PWM map."""
     pwm = [_clamp_int(p, 0, 65535, 0) for p in status.pwm_us[:16]]
     pwm += [0] * (16 - len(pwm))
+    cfg = ident.arm_config() if status.arm is not None else None
+    tel = status.arm() if cfg is not None else None
+    if tel is not None:
+        for joint, r in zip(cfg.joints, tel.joint_rad):
+            if 1 <= joint.servo <= 16:
+                pwm[joint.servo - 1] = _clamp_int(joint.rad_to_pwm(r), 0, 65535, 0)
     return M.MAVLink_servo_output_raw_message(_clamp_int(status.time_s * 1e6, 0, 2 ** 32 - 1) & 0xFFFFFFFF,
                                               0, *pwm)
 

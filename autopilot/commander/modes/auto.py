@@ -176,6 +176,12 @@ class Auto(Mode):
             yaw, rel, direction = r.yaw_cmd
             r.yaw_cmd = None
             ctx.yaw_sp = wrap_pi(ctx.yaw_sp + direction * yaw) if rel else wrap_pi(yaw)
+        if r.servo_cmds:
+            cmds, r.servo_cmds = r.servo_cmds, []
+            for ch, pwm in cmds:
+                res = ctx.set_servo(ch, pwm)
+                if res.result != 0:
+                    ctx.say(4, f"Mission: set servo {ch} {pwm:g}: {res.reason}")
         if r.attitude_yaw_cmd is not None:
             # DO_MOUNT_CONTROL yaw (full-attitude vehicles; roll/pitch: full_pose.py)
             yaw, r.attitude_yaw_cmd = r.attitude_yaw_cmd, None

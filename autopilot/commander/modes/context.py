@@ -71,6 +71,8 @@ class ModeContext:
         self.rtl_phase = ""             # "", climb, return, loiter, land (RTL and AUTO's NAV_RTL)
         self.rtl_phase_t = 0.0
         self.attitude = None            # full_pose.AttitudeReference, set by the commander
+        # (1-based channel, PWM) -> CommandResult: DO_SET_SERVO (mission items); the commander's
+        self.set_servo: Callable = lambda ch, pwm: None
 
     # ------------------------------------------------------------------ state
     def pos(self) -> Vec3:
