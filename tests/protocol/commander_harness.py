@@ -32,18 +32,23 @@ TAU_S = 0.2                 # kinematic vehicle: position lag behind the setpoin
 
 
 class CommanderHarness:
-    def __init__(self, tmp_path, airframe: str = "biotetra", steps_per_ms: int = 2):
+    def __init__(self, tmp_path, airframe: str = "biotetra", steps_per_ms: int = 2,
+                 capabilities=None):
+        """`capabilities`: the VehicleCapabilities to give the Commander and GcsService
+        (default: from the airframe)."""
         self.af = load_airframe(airframe)
         self.params = ParamStore(load_schema(), self.af.parameters,
                                  storage_path=tmp_path / "params.parm")
         self.wall_offset = 0.0
         self.missions = MissionStore()
         self.commander = Commander(self.af, self.params, DEFAULT_HOME, "truth",
-                                   wall_clock=self.clock, missions=self.missions)
+                                   wall_clock=self.clock, missions=self.missions,
+                                   capabilities=capabilities)
         self.sent: list[dict] = []                    # physics control datagrams
         self.commander.physics_control = self.sent.append
         self.gcs = GcsService(["udpin:127.0.0.1:0"], SYSID, self.af, self.params,
-                              self.commander, missions=self.missions)
+                              self.commander, missions=self.missions,
+                              capabilities=self.commander.caps)
         self.commander.gcs_heartbeat_wall = self.gcs.last_gcs_heartbeat_wall
         self.setpoints: collections.deque = collections.deque(maxlen=20000)
         self.lock = threading.RLock()
