@@ -53,10 +53,12 @@ class SensorFrame:
     # tilt servos' measured angles (smart-servo feedback), JSON key "servos":
     # alpha_1..alpha_n then beta_1..beta_n [rad], continuous (not wrapped); () without tilt servos
     servo_angle_rad: tuple[float, ...] = ()
-    # arm joint encoders, JSON key "joints": {"angle": [...], "rate": [...]} (seed 001 sign
-    # convention: r = 0 hanging straight down, positive r1 swings the arm aft); () without an arm
+    # arm joint encoders, JSON key "joints" {"angle", "rate", "torque"} (airframes with an arm):
+    # seed 001's r (0 hanging straight down, positive r1 swings the arm aft), its rate, and the
+    # torque the joint motors applied; () without an arm
     joint_angle_rad: tuple[float, ...] = ()
     joint_rate_rad_s: tuple[float, ...] = ()
+    joint_torque_nm: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -69,7 +71,8 @@ class Estimate:
     accel_ned_m_s2: Vec3 = (0.0, 0.0, 0.0)   # kinematic acceleration estimate (gravity removed)
     valid_attitude: bool = True
     valid_position: bool = True
-    # arm joints (same tuples as SensorFrame). With an arm, pos/vel are the system CoM.
+    # airframes with an arm: the joints (encoders), and pos/vel above are the SYSTEM CoM (seed 001
+    # eq. 5-8: x = x0 + R p_c(r)), q/omega the base's (autopilot/estimation/com_reference.py)
     joint_angle_rad: tuple[float, ...] = ()
     joint_rate_rad_s: tuple[float, ...] = ()
 
@@ -89,14 +92,13 @@ class ArmTargetKind(IntEnum):
 
 @dataclass(frozen=True, slots=True)
 class ArmTarget:
-    """What the arm is asked for: joint angles, or a tip position (local NED of
-    LOCAL_POSITION_NED, or an offset from the CoM in body axes). `seq` grows with every new
-    target the commander sets (the controller starts a new reference on a new seq)."""
+    """What the arm should reach: joint angles (rad, seed 001's r) or a tip position, either in
+    the local NED frame of LOCAL_POSITION_NED or as an offset from the CoM in body axes FRD."""
     kind: ArmTargetKind
     joint_rad: tuple[float, float] = (0.0, 0.0)
     tip_ned_m: Vec3 | None = None
     tip_frd_m: Vec3 | None = None
-    seq: int = 0
+    seq: int = 0                      # incremented by the commander each time a target is set
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,7 +120,7 @@ class Setpoint:
     q_ned_frd: Quat | None = None            # full-attitude target (omnidirectional airframes)
     omega_ff_frd_rad_s: Vec3 | None = None   # body-rate feed-forward with q_ned_frd (omega_d)
     force_frd_n: Vec3 | None = None          # direct body force (PX4 thrust_body): no position loop
-    arm: ArmTarget | None = None             # airframes with an arm: the held arm target
+    arm: ArmTarget | None = None             # airframes with an arm: the arm's target
 
 
 @dataclass(frozen=True, slots=True)
@@ -127,7 +129,7 @@ class Wrench:
     time_s: float
     force_frd_n: Vec3
     torque_frd_nm: Vec3
-    joint_torque_nm: tuple[float, ...] = ()  # arm joint torques (passed through to the arm)
+    joint_torque_nm: tuple[float, ...] = ()  # arm joints (airframes with an arm); () = none
 
 
 class ActuatorCommand(NamedTuple):
@@ -139,6 +141,7 @@ class ActuatorCommand(NamedTuple):
     rotor_speed_rad_s: tuple[float, ...]
     pwm_us: tuple[float, ...]
     servo_angle_rad: tuple[float, ...] = ()
+    joint_torque_nm: tuple[float, ...] = ()   # arm joint motors (clamped to their stall torque)
 
 
 class FlightPhase(IntEnum):
