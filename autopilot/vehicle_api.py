@@ -74,13 +74,16 @@ class ArmTelemetry:
     time_s: float
     joint_rad: tuple[float, ...] = ()             # estimated joint angles (encoders)
     joint_rate_rad_s: tuple[float, ...] = ()
-    joint_torque_nm: tuple[float, ...] = ()       # commanded by the controller
+    joint_torque_nm: tuple[float, ...] = ()       # applied (joint motors), else commanded
     joint_target_rad: tuple[float, ...] | None = None   # r_d(t) tracked now
     tip_ned_m: tuple[float, float, float] | None = None
     tip_target_ned_m: tuple[float, float, float] | None = None   # y_d(t) tracked now
     tip_dist_m: float | None = None               # |tip - base centre|
     lyapunov_v: float | None = None
     lyapunov_vdot: float | None = None
+    com_target_ned_m: tuple[float, float, float] | None = None   # x_d(t) tracked now
+    thrust_n: float | None = None                 # the controller's collective thrust u
+    torque_frd_nm: tuple[float, float, float] | None = None      # its body torque
 
 
 @dataclass(frozen=True, slots=True)

@@ -152,6 +152,7 @@ class Vehicle:
         self.texts: list[str] = []
         self.acks: list = []
         self.params: dict[str, float] = {}         # every PARAM_VALUE seen, by name
+        self.named: dict[str, tuple[float, float]] = {}   # NAMED_VALUE_FLOAT: name -> (t_sim, value)
         self.track: list[tuple[float, float, float, float]] = []     # (t_sim, n, e, d)
         self.q_track: list[tuple[float, tuple]] = []                 # (t_sim, (w, x, y, z))
         self.listeners: list[Callable[[object], None]] = []         # called with each message
@@ -200,6 +201,8 @@ class Vehicle:
             self.acks.append(msg)
         elif t == "PARAM_VALUE":
             self.params[param_name(msg.param_id)] = msg.param_value
+        elif t == "NAMED_VALUE_FLOAT":
+            self.named[param_name(msg.name)] = (msg.time_boot_ms / 1000.0, msg.value)
         elif self.record and t == "LOCAL_POSITION_NED":
             self.track.append((msg.time_boot_ms / 1000.0, msg.x, msg.y, msg.z))
         elif self.record and t == "ATTITUDE_QUATERNION":
@@ -325,36 +328,45 @@ class Vehicle:
         """A ground station's HEARTBEAT (the vehicle's GCS failsafe watches for these)."""
         self.m.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
 
-    def command_ack(self, cmd: int, *params: float, timeout: float = 3.0):
-        """COMMAND_LONG `cmd` to the autopilot; its COMMAND_ACK whatever the result
-        (CommandError if none within `timeout` wall seconds)."""
+    def command_ack(self, cmd: int, *params: float, timeout: float = 3.0,
+                    component: int | None = None):
+        """COMMAND_LONG `cmd` to the autopilot (or another `component` of its system, e.g. the
+        arm, 140); its COMMAND_ACK from that component whatever the result (CommandError if
+        none within `timeout` wall seconds)."""
+        comp = self.compid if component is None else component
         p = [float(x) for x in params] + [0.0] * (7 - len(params))
         self.acks.clear()
-        self.m.mav.command_long_send(self.sysid or self.m.target_system, self.compid, cmd, 0, *p)
+        self.m.mav.command_long_send(self.sysid or self.m.target_system, comp, cmd, 0, *p)
+
+        def mine(a):
+            return a.command == cmd and a.get_srcComponent() == comp
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             for a in self.acks:
-                if a.command == cmd:
+                if mine(a):
                     return a
             self.pump(min(0.05, max(0.0, deadline - time.monotonic())))
         for a in self.acks:
-            if a.command == cmd:
+            if mine(a):
                 return a
         raise CommandError(cmd, None)
 
-    def command(self, cmd: int, *params: float, expect: int = ACCEPTED, timeout: float = 3.0):
+    def command(self, cmd: int, *params: float, expect: int = ACCEPTED, timeout: float = 3.0,
+                component: int | None = None):
         """COMMAND_LONG `cmd`; the COMMAND_ACK, CommandError unless its result is `expect`."""
-        return self._command(cmd, *params, expect=expect, timeout=timeout)
+        return self._command(cmd, *params, expect=expect, timeout=timeout, component=component)
 
-    def _command(self, cmd: int, *params: float, expect: int = ACCEPTED, timeout: float = 3.0):
-        ack = self.command_ack(cmd, *params, timeout=timeout)
+    def _command(self, cmd: int, *params: float, expect: int = ACCEPTED, timeout: float = 3.0,
+                 component: int | None = None):
+        ack = self.command_ack(cmd, *params, timeout=timeout, component=component)
         if ack.result != expect:
             raise CommandError(cmd, ack.result, expect, ack)
         return ack
 
-    def set_rate(self, msg_id: int, hz: float) -> None:
-        """MAV_CMD_SET_MESSAGE_INTERVAL: stream `msg_id` at `hz` on this link."""
-        self._command(M.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz)
+    def set_rate(self, msg_id: int, hz: float, component: int | None = None) -> None:
+        """MAV_CMD_SET_MESSAGE_INTERVAL: stream `msg_id` at `hz` on this link (from the
+        autopilot, or from another `component` of the system)."""
+        self._command(M.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz, component=component)
 
     def request_message(self, msg_id: int, *params: float):
         """MAV_CMD_REQUEST_MESSAGE (the message itself arrives through pump)."""
@@ -455,17 +467,21 @@ class Vehicle:
         return elapsed()
 
     # -- setpoints ---------------------------------------------------------------------------------
-    def send_position_target(self, pos, vel=None, acc=None, t_sim: float | None = None) -> None:
+    def send_position_target(self, pos, vel=None, acc=None, t_sim: float | None = None,
+                             component: int | None = None,
+                             frame: int = M.MAV_FRAME_LOCAL_NED) -> None:
         """SET_POSITION_TARGET_LOCAL_NED: a position, or position + velocity + acceleration,
-        stamped with the vehicle time `t_sim` it is for (default: the last one seen)."""
+        stamped with the vehicle time `t_sim` it is for (default: the last one seen); to the
+        autopilot, or to another `component` (the arm, 140: a tip target, frame LOCAL_NED or
+        BODY_FRD)."""
         t = self.t_sim if t_sim is None else t_sim
         if vel is None:
             mask, vel, acc = MASK_POS, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         else:
             mask, acc = MASK_PVA, acc if acc is not None else (0.0, 0.0, 0.0)
         self.m.mav.set_position_target_local_ned_send(
-            int(round(t * 1000)), self.sysid, self.compid, M.MAV_FRAME_LOCAL_NED, mask,
-            *pos, *vel, *acc, 0.0, 0.0)
+            int(round(t * 1000)), self.sysid, self.compid if component is None else component,
+            frame, mask, *pos, *vel, *acc, 0.0, 0.0)
 
     def send_attitude_target(self, q, rates=None, t_sim: float | None = None) -> None:
         """SET_ATTITUDE_TARGET (thrust ignored; body rates as feed-forward if given)."""

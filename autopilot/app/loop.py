@@ -43,8 +43,8 @@ from autopilot.mission.store import MissionStore
 from autopilot.params.store import ParamStore, load_schema
 from autopilot.control.phase import PHASES
 from autopilot.vehicle_api import ArmTelemetry, VehicleCapabilities, arm_joint_count
-from autopilot.types import (ActuatorCommand, AllocatorStatus, MotorState, SensorFrame, Setpoint,
-                             SetpointKind)
+from autopilot.types import (ActuatorCommand, AllocatorStatus, ArmTargetKind, MotorState,
+                             SensorFrame, Setpoint, SetpointKind)
 from sitl.airframe import Airframe
 from sitl.geo import GeoOrigin
 from sitl.geometry import euler_to_quat
@@ -134,6 +134,7 @@ class Autopilot:
         self._has_arm = caps.n_arm_joints > 0
         self._last_est = None
         self._last_wrench = None
+        self._last_frame = None
         self._tip_reach = None                   # (r) -> |tip - base centre|, built on first use
         if self._has_arm:
             self.commander.arm_telemetry = self._arm_telemetry
@@ -230,6 +231,8 @@ class Autopilot:
         est, wr, ctl = self._last_est, self._last_wrench, self.controller
         if est is None:
             return None
+        frame, sp = self._last_frame, self._last_sp
+        tip_mode = sp is not None and sp.arm is not None and sp.arm.kind == ArmTargetKind.TIP
 
         def vec(name):
             v = getattr(ctl, name, None)
@@ -239,12 +242,20 @@ class Autopilot:
             v = getattr(ctl, name, None)
             return float(v) if v is not None else None
         r = tuple(est.joint_angle_rad)
+        applied = tuple(frame.joint_torque_nm) if frame is not None else ()
+        flying = sp is not None and sp.kind != SetpointKind.IDLE
         return ArmTelemetry(
             time_s=est.time_s, joint_rad=r, joint_rate_rad_s=tuple(est.joint_rate_rad_s),
-            joint_torque_nm=tuple(wr.joint_torque_nm) if wr is not None else (),
-            joint_target_rad=vec("last_joint_target_rad"), tip_ned_m=vec("last_tip_ned_m"),
-            tip_target_ned_m=vec("last_tip_target_ned_m"), tip_dist_m=self._tip_dist(r),
-            lyapunov_v=num("last_lyapunov_v"), lyapunov_vdot=num("last_lyapunov_vdot"))
+            joint_torque_nm=applied or (tuple(wr.joint_torque_nm) if wr is not None else ()),
+            joint_target_rad=vec("last_joint_target_rad") if flying else None,
+            tip_ned_m=vec("last_tip_ned_m") if flying else None,
+            tip_target_ned_m=vec("last_tip_target_ned_m") if flying and tip_mode else None,
+            tip_dist_m=self._tip_dist(r),
+            lyapunov_v=num("last_lyapunov_v") if flying else None,
+            lyapunov_vdot=num("last_lyapunov_vdot") if flying else None,
+            com_target_ned_m=vec("last_com_target_ned_m") if flying else None,
+            thrust_n=num("last_thrust_n") if flying else None,
+            torque_frd_nm=tuple(wr.torque_frd_nm) if wr is not None and flying else None)
 
     def _tip_dist(self, r) -> float | None:
         """|tip - base centre| [m] at joint angles r: the arm model's forward kinematics
@@ -281,7 +292,7 @@ class Autopilot:
                                                         motor_state(sp, cm.armed))
         self._record(frame, est, sp, wrench, self.out, self.status)
         if self._has_arm:
-            self._last_est, self._last_wrench = est, wrench
+            self._last_est, self._last_wrench, self._last_frame = est, wrench, frame
             ctl = self.controller
             cm.note_arm_clamp(bool(getattr(ctl, "tip_clamped", False)),
                               str(getattr(ctl, "last_clamp_reason", "") or ""))

@@ -36,6 +36,9 @@ class ModeConfig:
     rtl_speed_m_s: float              # RTL_SPEED (0: WPNAV_SPEED)
     rtl_loiter_time_s: float          # RTL_LOIT_TIME
     guided_timeout_s: float           # GUID_TIMEOUT (wall clock)
+    # airframes with an arm: GUIDED position targets this close to the current one go to the
+    # controller as a step (its ARM_MOVE_T septic shapes the move, seed 001 Fig. 2-3)
+    arm_step_max_m: float             # ARM_STEP_MAX
     disarm_delay_s: float             # DISARM_DELAY
     limits: ShaperLimits              # the shaper's limits at WPNAV_SPEED*
     # the fence, as far as RTL needs it (RTL_ALT is kept under an enabled altitude fence)
@@ -69,6 +72,7 @@ class ModeConfig:
             rtl_speed_m_s=p["RTL_SPEED"] / CM,
             rtl_loiter_time_s=p["RTL_LOIT_TIME"] / 1000.0,
             guided_timeout_s=float(p["GUID_TIMEOUT"]),
+            arm_step_max_m=float(p["ARM_STEP_MAX"]),
             disarm_delay_s=float(p["DISARM_DELAY"]),
             limits=ShaperLimits(speed_xy=p["WPNAV_SPEED"] / CM, speed_up=speed_up,
                                 speed_dn=speed_dn, accel_xy=accel,

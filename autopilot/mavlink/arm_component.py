@@ -17,6 +17,9 @@ It streams NAMED_VALUE_FLOAT (one message per name, all names at the stream's ra
     TIP_SP_X TIP_SP_Y TIP_SP_Z  tip reference y_d(t) [m], same frame
     TIP_DIST           tip distance from the base centre [m]
     LYAP_V LYAP_VDOT   the controller's Lyapunov function V and its predicted derivative
+    THRUST             the controller's collective thrust u [N] (seed 001's input)
+    TAU_X TAU_Y TAU_Z  its body torque [N m] (FRD)
+Values the vehicle does not have (disarmed: the references, V; joint mode: TIP_SP_*) are not sent.
 
 Per-link state (the stream rates, the heartbeat schedule) lives in `ln.arm_streams`; the
 messages go out with the link's encoder for compid 140 (`Link.send_as`).
@@ -69,6 +72,8 @@ def named_values(tel) -> list[tuple[bytes, float]]:
     add(b"TIP_DIST", tel.tip_dist_m)
     add(b"LYAP_V", tel.lyapunov_v)
     add(b"LYAP_VDOT", tel.lyapunov_vdot)
+    add(b"THRUST", tel.thrust_n)
+    add_seq((b"TAU_X", b"TAU_Y", b"TAU_Z"), tel.torque_frd_nm)
     return out
 
 

@@ -270,7 +270,9 @@ _IGNORE_YAW_RATE = 2048
 def position_target_local_ned(status, ident: Identity):
     """The setpoint the position loop tracks (what PX4 streams in offboard): position, velocity and
     acceleration feed-forward, yaw and yaw rate, in MAV_FRAME_LOCAL_NED. Nothing when disarmed or
-    when no position loop runs (STABILIZE); ALT_HOLD reports its climb rate as vz only."""
+    when no position loop runs (STABILIZE); ALT_HOLD reports its climb rate as vz only. Airframes
+    with an arm: the position is the CoM reference x_d(t) the controller tracks (its ARM_MOVE_T
+    septic), velocity and acceleration marked ignored."""
     sp = status.setpoint
     if sp is None or sp.kind in (SetpointKind.IDLE, SetpointKind.ATTITUDE):
         return None
@@ -284,6 +286,11 @@ def position_target_local_ned(status, ident: Identity):
             mask |= _IGNORE_XY
         if not sp.use_position_z:
             mask |= _IGNORE_Z
+    if status.arm is not None and sp.kind == SetpointKind.POSITION:
+        tel = status.arm()                                 # an arm airframe: the CoM reference
+        if tel is not None and tel.com_target_ned_m is not None:   # x_d(t) the law tracks
+            p = tel.com_target_ned_m
+            mask |= _IGNORE_VXY | 0b100000 | _IGNORE_ACC
     return M.MAVLink_position_target_local_ned_message(
         _ms(status.time_s), M.MAV_FRAME_LOCAL_NED, mask, p[0], p[1], p[2], v[0], v[1], v[2],
         a[0], a[1], a[2], sp.yaw_rad, sp.yaw_rate_rad_s)

@@ -25,7 +25,7 @@ ARM = 140
 ARM_CAPS = VehicleCapabilities(n_motors=6, n_arm_joints=2)
 NAMES = {"ARM_R1", "ARM_R2", "ARM_W1", "ARM_W2", "ARM_T1", "ARM_T2", "ARM_R1_SP", "ARM_R2_SP",
          "TIP_X", "TIP_Y", "TIP_Z", "TIP_SP_X", "TIP_SP_Y", "TIP_SP_Z", "TIP_DIST", "LYAP_V",
-         "LYAP_VDOT"}
+         "LYAP_VDOT", "THRUST", "TAU_X", "TAU_Y", "TAU_Z"}
 
 
 def _wait(cond, timeout=3.0):
@@ -51,7 +51,8 @@ def _fake_telemetry(h):
                             joint_rate_rad_s=(0.01, -0.02), joint_torque_nm=(-0.3, -0.2),
                             joint_target_rad=(-0.5, -1.2), tip_ned_m=(1.0, 2.0, -5.5),
                             tip_target_ned_m=(1.0, 2.0, -5.4), tip_dist_m=0.5,
-                            lyapunov_v=0.25, lyapunov_vdot=-0.1)
+                            lyapunov_v=0.25, lyapunov_vdot=-0.1, thrust_n=11.8,
+                            torque_frd_nm=(0.01, -0.2, 0.0))
     return tel
 
 

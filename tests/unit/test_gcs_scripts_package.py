@@ -14,7 +14,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 SCRIPTS = ["takeoff_land", "mission", "params", "plot_log", "figure8", "omni_rotate",
-           "module_failure"]
+           "module_failure", "arm_reach"]
 ENTRY_POINTS = {k: v for k, v in tomllib.loads((REPO / "pyproject.toml").read_text())
                 ["project"]["scripts"].items() if v.startswith("gcs_scripts.")}
 
@@ -37,7 +37,7 @@ def test_module_and_file_help(name, tmp_path):
 def test_every_script_has_an_entry_point():
     assert sorted(ENTRY_POINTS) == sorted(["sitl-takeoff-land", "sitl-mission", "sitl-params",
                                            "sitl-plot-log", "sitl-figure8", "sitl-omni-rotate",
-                                           "sitl-module-failure"])
+                                           "sitl-module-failure", "sitl-arm-reach"])
     assert sorted(v.split(":")[0].split(".")[1] for v in ENTRY_POINTS.values()) == sorted(SCRIPTS)
 
 

@@ -2,7 +2,9 @@
 
 GUIDED flies what a ground station asks for: take-off, go-to (DO_REPOSITION), streamed
 position / velocity / acceleration targets and attitude targets. A position-only target goes
-through the jerk-limited shaper (ArduCopter's waypoint navigation); a velocity(+acceleration)
+through the jerk-limited shaper (ArduCopter's waypoint navigation; on an airframe with an arm,
+a target within ARM_STEP_MAX of the current one is handed to the controller as a step, which
+shapes it with its own ARM_MOVE_T reference); a velocity(+acceleration)
 target is flown as velocity; a position+velocity(+acceleration) sample is a trajectory sample,
 handed to the controller as sent and extrapolated to the current sim time with its own velocity
 and acceleration (p + v dt + a dt^2/2, ArduCopter's pos-vel-accel sub-mode; `sample_time_s`,
@@ -165,7 +167,13 @@ class Guided(Mode):
             if vel_ned_m_s is None and accel_ned_m_s2 is None:
                 tg.vel = None
                 tg.pva = None
-                ctx.shaper.set_goal(pos_ned_m)
+                if ctx.caps.n_arm_joints and not ctx.landed and \
+                        math.dist(pos_ned_m, ctx.shaper.goal) <= ctx.cfg.arm_step_max_m:
+                    # an arm airframe: a short move goes to the controller as a step, its
+                    # reference (ARM_MOVE_T septic) shapes it; farther ones as ArduCopter's
+                    ctx.shaper.reset(tuple(float(v) for v in pos_ned_m))
+                else:
+                    ctx.shaper.set_goal(pos_ned_m)
             elif vel_ned_m_s is not None:
                 # a trajectory sample: passthrough, extrapolated to now
                 t = ctx.time_s if sample_time_s is None or not _finite(sample_time_s) \

@@ -16,3 +16,4 @@ SERVO10_MIN: {type: int16, default: 1000, min: 500, max: 2200, unit: "PWM", desc
 SERVO10_MAX: {type: int16, default: 2000, min: 800, max: 2500, unit: "PWM", description: "Output 10 (arm joint 2) PWM at the joint's highest angle ARM_J2_MAX"}
 SERVO10_TRIM: {type: int16, default: 1500, min: 800, max: 2200, unit: "PWM", description: "Output 10 (arm joint 2) PWM at the middle of the joint range"}
 SERVO10_REVERSED: {type: int8, default: 0, min: 0, max: 1, unit: "", description: "Output 10 (arm joint 2): 1 = MIN maps to the highest angle"}
+ARM_STEP_MAX: {type: float, default: 3.0, min: 0.0, max: 20.0, unit: "m", description: "Arm airframes, GUIDED: a position target within this distance of the current one reaches the controller as a step (its ARM_MOVE_T reference shapes the move); farther ones go through WPNAV shaping"}
