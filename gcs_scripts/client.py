@@ -188,6 +188,8 @@ class Vehicle:
             return
         if t == "HEARTBEAT" and (msg.get_srcComponent() != self.compid
                                  or msg.type == M.MAV_TYPE_GCS):
+            for f in self.listeners:       # another component's (the arm's): not the vehicle's
+                f(msg)
             return
         self.last[t] = msg
         tb = getattr(msg, "time_boot_ms", None)

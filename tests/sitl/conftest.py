@@ -20,8 +20,8 @@ class Gcs(Vehicle):
         super().__init__(f"udpin:127.0.0.1:{port}", source_system=250, wall_timeout=90.0,
                          diagnose=True)
 
-    def command(self, cmd: int, *params: float, timeout: float = 3.0):
-        return self.command_ack(cmd, *params, timeout=timeout)
+    def command(self, cmd: int, *params: float, timeout: float = 3.0, component=None):
+        return self.command_ack(cmd, *params, timeout=timeout, component=component)
 
     def wait(self, cond, sim_s: float = 30.0, wall_s: float | None = None,
              what: str = "condition", **kw):
