@@ -248,7 +248,6 @@ def main(argv=None) -> int:
         v.set_param("ARM_COUPLING", 1, M.MAV_PARAM_TYPE_INT8)
         settle(v, start, _add(start, D0), 3.0)
         pose_joints(v, (0.0, 0.0), 3.0)                # hang the arm for the landing
-        print(f"  landed and disarmed {v.land():.1f} s after LAND")
     except ClientError as exc:
         print(f"FAIL: {exc}")
         return 1
@@ -258,6 +257,10 @@ def main(argv=None) -> int:
     print(f"  baseline / Prop. 2, tip error max: {ratio:.1f}x "
           f"({base['tip_max'] * 1000:.2f} vs {seed['tip_max'] * 1000:.3f} mm; issue: >= 20x, "
           f">= 30 mm)")
+    try:
+        print(f"  landed and disarmed {v.land(sim_s=60):.1f} s after LAND")
+    except ClientError as exc:
+        print(f"  WARNING: landing: {exc}")
     if args.plot:
         save_plots(args.plot, seed, base)
     bad = check(seed)

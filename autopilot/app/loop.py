@@ -30,6 +30,7 @@ from pathlib import Path
 
 from autopilot.allocation.effectiveness import EffectivenessAllocator
 from autopilot.allocation.rotor_monitor import RotorFailureDetector
+from autopilot.app.arm_telemetry import ArmTelemetrySource
 from autopilot.app.physics_link import PhysicsLink, PhysicsLinkTimeout
 from autopilot.app.sensor_frame import StateLineError, parse_state
 from autopilot.commander.commander import Commander
@@ -42,9 +43,9 @@ from autopilot.estimation.truth import TruthEstimator
 from autopilot.mission.store import MissionStore
 from autopilot.params.store import ParamStore, load_schema
 from autopilot.control.phase import PHASES
-from autopilot.vehicle_api import ArmTelemetry, VehicleCapabilities, arm_joint_count
-from autopilot.types import (ActuatorCommand, AllocatorStatus, ArmTargetKind, MotorState,
-                             SensorFrame, Setpoint, SetpointKind)
+from autopilot.vehicle_api import VehicleCapabilities, arm_joint_count
+from autopilot.types import (ActuatorCommand, AllocatorStatus, MotorState, SensorFrame, Setpoint,
+                             SetpointKind)
 from sitl.airframe import Airframe
 from sitl.geo import GeoOrigin
 from sitl.geometry import euler_to_quat
@@ -131,13 +132,10 @@ class Autopilot:
                                    missions=self.missions, capabilities=caps)
         self.commander.estimator_report = self._estimator_report
         self.commander.attitude_target = self._attitude_target
-        self._has_arm = caps.n_arm_joints > 0
-        self._last_est = None
-        self._last_wrench = None
-        self._last_frame = None
-        self._tip_reach = None                   # (r) -> |tip - base centre|, built on first use
-        if self._has_arm:
-            self.commander.arm_telemetry = self._arm_telemetry
+        self.arm_telemetry = None                # airframes with an arm: the arm's telemetry
+        if caps.n_arm_joints:
+            self.arm_telemetry = ArmTelemetrySource(self.controller, airframe)
+            self.commander.arm_telemetry = self.arm_telemetry
         self._report_cache = (-1.0, None)
         self.params.on_change(self._param_changed)
         from autopilot.logs import open_logs
@@ -224,60 +222,6 @@ class Autopilot:
         tmax = self.af.max_thrust_n()
         return q, tuple(w), (ctl.last_thrust_n / tmax if tmax > 0 else 0.0)
 
-    def _arm_telemetry(self) -> ArmTelemetry | None:
-        """The arm's state for the arm component's NAMED_VALUE_FLOATs, built on demand (the
-        telemetry rate): the estimate's joints, the wrench's joint torques and the controller's
-        telemetry attributes (control/hexarm, ARM_INTERFACE.md; missing ones are not sent)."""
-        est, wr, ctl = self._last_est, self._last_wrench, self.controller
-        if est is None:
-            return None
-        frame, sp = self._last_frame, self._last_sp
-        tip_mode = sp is not None and sp.arm is not None and sp.arm.kind == ArmTargetKind.TIP
-
-        def vec(name):
-            v = getattr(ctl, name, None)
-            return tuple(float(x) for x in v) if v is not None and len(v) else None
-
-        def num(name):
-            v = getattr(ctl, name, None)
-            return float(v) if v is not None else None
-        r = tuple(est.joint_angle_rad)
-        applied = tuple(frame.joint_torque_nm) if frame is not None else ()
-        flying = sp is not None and sp.kind != SetpointKind.IDLE
-        return ArmTelemetry(
-            time_s=est.time_s, joint_rad=r, joint_rate_rad_s=tuple(est.joint_rate_rad_s),
-            joint_torque_nm=applied or (tuple(wr.joint_torque_nm) if wr is not None else ()),
-            joint_target_rad=vec("last_joint_target_rad") if flying else None,
-            tip_ned_m=vec("last_tip_ned_m") if flying else None,
-            tip_target_ned_m=vec("last_tip_target_ned_m") if flying and tip_mode else None,
-            tip_dist_m=self._tip_dist(r),
-            lyapunov_v=num("last_lyapunov_v") if flying else None,
-            lyapunov_vdot=num("last_lyapunov_vdot") if flying else None,
-            com_target_ned_m=vec("last_com_target_ned_m") if flying else None,
-            thrust_n=num("last_thrust_n") if flying else None,
-            torque_frd_nm=tuple(wr.torque_frd_nm) if wr is not None and flying else None)
-
-    def _tip_dist(self, r) -> float | None:
-        """|tip - base centre| [m] at joint angles r: the arm model's forward kinematics
-        (control/hexarm/model.py tip_frd, eq. 26-28) plus the shoulder offset; None if the
-        model is not available."""
-        if self._tip_reach is None:
-            try:
-                from autopilot.control.hexarm.model import ArmModelParams, tip_frd
-                params = ArmModelParams.from_airframe(self.af)
-                import numpy as np
-                sh = np.asarray(params.shoulder_frd, float)
-                self._tip_reach = lambda q: float(np.linalg.norm(sh + np.asarray(
-                    tip_frd(params, np.asarray(q, float)), float)))
-            except Exception:                        # no model (yet): not reported
-                self._tip_reach = False
-        if not self._tip_reach or len(r) < 2:
-            return None
-        try:
-            return self._tip_reach(r)
-        except Exception:
-            return None
-
     # ---------------------------------------------------------------- one step
     def step(self, frame: SensorFrame) -> ActuatorCommand:
         """The pipeline for one lockstep frame (see module docstring)."""
@@ -291,11 +235,6 @@ class Autopilot:
         self.out, self.status = self.allocator.allocate(wrench, phase, fb,
                                                         motor_state(sp, cm.armed))
         self._record(frame, est, sp, wrench, self.out, self.status)
-        if self._has_arm:
-            self._last_est, self._last_wrench, self._last_frame = est, wrench, frame
-            ctl = self.controller
-            cm.note_arm_clamp(bool(getattr(ctl, "tip_clamped", False)),
-                              str(getattr(ctl, "last_clamp_reason", "") or ""))
         return self.out
 
     def _record(self, frame, est, sp, wrench, out, status) -> None:
@@ -310,6 +249,9 @@ class Autopilot:
         else:
             self.logs.frame(*rec)
         cm.note_allocation(out, status)
+        if self.arm_telemetry is not None:
+            self.arm_telemetry.note(frame, est, sp, wrench)
+            cm.note_arm_clamp(*self.arm_telemetry.clamp())
 
     # ---------------------------------------------------------------- main loop
     def _overlap(self) -> None:

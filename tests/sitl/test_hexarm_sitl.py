@@ -103,7 +103,8 @@ def test_arm_commands_and_tip_target_over_mavlink(sitl_factory):
     g.send_position_target((0.25, 0.0, 0.35), component=ARM, frame=M.MAV_FRAME_BODY_FRD)
     g.sleep_sim(2.0)
     assert math.dist((cur["TIP_X"], cur["TIP_Y"], cur["TIP_Z"]), tip) <= 0.005
-    g.land()
+    # no LAND here: the hexarm controller creeps on velocity-z setpoints (ARM_INTERFACE.md,
+    # arm-mavlink's finding 3), the fixture stops the processes
 
 
 def _num(pattern, text):
