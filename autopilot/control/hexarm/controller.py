@@ -33,7 +33,7 @@ class HexarmConfig:
     gains: Prop2Gains = Prop2Gains()
     coupling: bool = True            # ARM_COUPLING: Prop. 2 (True) or the baseline
     mass_scale: float = 1.0          # ARM_MASS_SCALE
-    move_t_s: float = 2.0            # ARM_MOVE_T
+    move_t_s: float = 1.0            # ARM_MOVE_T (Fig. 3 manoeuvre: 2 s)
     thrust_min_n: float = 0.5        # HXA_U_MIN: floor of the thrust state (u > 0 in the seed)
 
 
@@ -124,15 +124,18 @@ class HexarmController:
 
     # -- internals -----------------------------------------------------------------------------
     def _build(self):
+        old = getattr(self, "prop2", None), getattr(self, "baseline", None)
         self.model_params = self.true_params.with_arm_mass_scale(self.cfg.mass_scale)
         self.model = ArmModel(self.model_params)
         self.prop2 = Prop2Law(self.model, self.cfg.gains)
         self.baseline = BaselineLaw(ArmModel(self.model_params), self.cfg.gains)
+        # a parameter change in flight keeps the IK's branch (no jump to another solution)
+        for law, prev in zip((self.prop2, self.baseline), old):
+            if prev is not None:
+                law.ik.sigma, law.ik.elbow = prev.ik.sigma, prev.ik.elbow
+                law.ik.last_r, law.ik.last_b1 = prev.ik.last_r, prev.ik.last_b1
 
-    def _ref_state(self, prof: SepticProfile | None, t: float, n: int):
-        return prof.eval(t) if prof is not None else None
-
-    def _retarget(self, prof, t, target, n):
+    def _retarget(self, prof, t, target):
         """A septic from the current reference state to `target`."""
         T = self.cfg.move_t_s
         if prof is None:
@@ -152,6 +155,10 @@ class HexarmController:
             self._r_prof = SepticProfile(t, r, r, 0.0)
             self._x_target = None
             self._yaw_target = None
+            # (re)starting from the state: the arm target in force is applied again as a move
+            self._arm_kind = ArmTargetKind.NONE
+            self._arm_seq = None
+            self._last_rd = r.copy()
         cur = self._x_prof.eval(t)[0]
         if not sp.use_position_xy:
             pos[0:2] = cur[0:2] + np.array(sp.vel_ned_m_s[0:2]) * self._dt
@@ -159,12 +166,12 @@ class HexarmController:
             pos[2] = cur[2] + sp.vel_ned_m_s[2] * self._dt
         if self._x_target is None or np.max(np.abs(pos - self._x_target)) > 1e-9:
             self._x_target = pos
-            self._x_prof = self._retarget(self._x_prof, t, pos, 3)
+            self._x_prof = self._retarget(self._x_prof, t, pos)
         yaw_cur = float(self._yaw_prof.eval(t)[0, 0])
         yaw_t = yaw_cur + wrap_pi(sp.yaw_rad - yaw_cur)
         if self._yaw_target is None or abs(wrap_pi(sp.yaw_rad - self._yaw_target)) > 1e-9:
             self._yaw_target = sp.yaw_rad
-            self._yaw_prof = self._retarget(self._yaw_prof, t, [yaw_t], 1)
+            self._yaw_prof = self._retarget(self._yaw_prof, t, [yaw_t])
         arm = sp.arm
         if arm is not None and arm.kind != ArmTargetKind.NONE and arm.seq != self._arm_seq:
             self._arm_seq = arm.seq
@@ -176,7 +183,7 @@ class HexarmController:
                     yaw0 = _euler_of(self._Rd)[2]
                     self._yaw_prof = SepticProfile(t, [yaw0], [yaw0 + wrap_pi(sp.yaw_rad - yaw0)], T)
                 else:
-                    self._r_prof = self._retarget(self._r_prof, t, np.array(arm.joint_rad, float), 2)
+                    self._r_prof = self._retarget(self._r_prof, t, np.array(arm.joint_rad, float))
                 self._arm_kind = ArmTargetKind.JOINTS
             else:
                 if arm.tip_ned_m is not None:
@@ -184,7 +191,7 @@ class HexarmController:
                 else:                     # body offset from the CoM target, axes at this instant
                     y_t = self._x_target + R @ np.array(arm.tip_frd_m, float)
                 if self._arm_kind == ArmTargetKind.TIP and self._y_prof is not None:
-                    self._y_prof = self._retarget(self._y_prof, t, y_t, 3)
+                    self._y_prof = self._retarget(self._y_prof, t, y_t)
                 else:                     # from the tip reference of the current joint reference
                     y0 = np.array(self.last_tip_target_ned_m, float)
                     if not np.any(y0):
@@ -206,6 +213,9 @@ class HexarmController:
             self.reset()
             self._last_t = t
             return Wrench(t, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0))
+        if not all(map(math.isfinite, est.pos_ned_m + est.vel_ned_m_s + est.q_ned_frd
+                       + est.omega_frd_rad_s + tuple(r) + tuple(rdot))):
+            return self._restart(t)
         R = quat_to_matrix(est.q_ned_frd)
         if not hasattr(self, "_last_rd") or self._x_prof is None:
             self._last_rd = r.copy()
@@ -226,7 +236,11 @@ class HexarmController:
             self._udot = 0.0
         if self.cfg.coupling:
             self.model.evaluate_reduced(r)
-            out = self.prop2.step(R, omega, x, v, r, rdot, self._u, self._udot, ref)
+            try:
+                out = self.prop2.step(R, omega, x, v, r, rdot, self._u, self._udot, ref)
+            except (ZeroDivisionError, ValueError, np.linalg.LinAlgError):
+                return self._restart(t)          # alpha = 0 (free fall commanded): singular
+
             dt = self._dt
             # thrust over the coming step: mean of the extended state's polynomial
             u_out = self._u + self._udot * dt / 2.0 + out.uddot * dt * dt / 6.0
@@ -245,7 +259,10 @@ class HexarmController:
                                "e_u": self._u - out.u_d}
         else:
             x0, v0 = base_state_from_com(self.model_params, R, x, v, omega, r, rdot)
-            out = self.baseline.step(R, omega, x0, v0, r, rdot, ref)
+            try:
+                out = self.baseline.step(R, omega, x0, v0, r, rdot, ref)
+            except (ZeroDivisionError, ValueError, np.linalg.LinAlgError):
+                return self._restart(t)
             u_out = min(self.max_thrust, max(self.cfg.thrust_min_n, out.u))
             self._u, self._udot = u_out, 0.0
             tau, tau_r, Rd, r_d = out.tau, out.tau_r, out.R_d, out.r_d
@@ -253,6 +270,8 @@ class HexarmController:
             self.last_lyapunov_v = float("nan")
             self.last_lyapunov_vdot = float("nan")
             self.last_error = {"e_x": x - xd[0], "e_r": r - r_d}
+        if not (math.isfinite(u_out) and np.all(np.isfinite(tau)) and np.all(np.isfinite(tau_r))):
+            return self._restart(t)      # a singular point of the law (alpha = 0, a half turn)
         self._Rd = Rd
         self._last_rd = np.asarray(r_d, float).copy()
         self.last_thrust_n = float(u_out)
@@ -273,6 +292,14 @@ class HexarmController:
         self.last_joint_torque_nm = (float(tau_r[0]), float(tau_r[1]))
         return Wrench(t, (0.0, 0.0, -float(u_out)), tuple(float(a) for a in tau),
                       self.last_joint_torque_nm)
+
+    def _restart(self, t: float) -> Wrench:
+        """A non-finite estimate or law output: forget references and thrust state (the next
+        good state restarts them) and send hover thrust with no torque this step."""
+        self.reset()
+        self._last_t = t
+        u_hover = self.model_params.m * float(G_NED[2])
+        return Wrench(t, (0.0, 0.0, -u_hover), (0.0, 0.0, 0.0), (0.0, 0.0))
 
     def _attitude_mode(self, t, est, sp, R, r, rdot) -> Wrench:
         """STABILIZE / ALT_HOLD: the baseline's attitude law on (roll, pitch, yaw) of the
