@@ -3,10 +3,11 @@ frame, estimate, setpoint and wrench of an airframe with an arm and builds, on d
 telemetry rate, not per step), the `ArmTelemetry` the arm component streams as NAMED_VALUE_FLOAT
 (autopilot/mavlink/arm_component.py).
 
-Its controller is the hexarm's (`autopilot.control.hexarm.controller.HexarmController`), whose
-telemetry attributes (ARM_INTERFACE.md) it reads: last_joint_target_rad, last_tip_ned_m,
+With the hexarm's controller (`autopilot.control.hexarm.controller.HexarmController`) it reads
+its telemetry attributes (ARM_INTERFACE.md): last_joint_target_rad, last_tip_ned_m,
 last_tip_target_ned_m, last_com_target_ned_m, last_lyapunov_v / _vdot, last_thrust_n,
-tip_clamped / last_clamp_reason.
+tip_clamped / last_clamp_reason. With another controller (an arm airframe flown by a controller
+that leaves the arm limp, as the plumbing tests do) only the joints, their torques and TIP_DIST.
 """
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ import math
 
 import numpy as np
 
+from autopilot.control.hexarm.controller import HexarmController
 from autopilot.control.hexarm.model import ArmModelParams, tip_frd
 from autopilot.types import ArmTargetKind, SetpointKind
 from autopilot.vehicle_api import ArmTelemetry
@@ -30,7 +32,7 @@ def _num(v):
 
 class ArmTelemetrySource:
     def __init__(self, controller, airframe):
-        self.ctl = controller
+        self.ctl = controller if isinstance(controller, HexarmController) else None
         self.params = ArmModelParams.from_airframe(airframe)
         self.frame = self.est = self.sp = self.wrench = None
 
@@ -40,6 +42,8 @@ class ArmTelemetrySource:
 
     def clamp(self) -> tuple[bool, str]:
         """(the tip target was clamped to the workspace, why)."""
+        if self.ctl is None:
+            return False, ""
         return bool(self.ctl.tip_clamped), str(self.ctl.last_clamp_reason or "")
 
     def tip_dist(self, r) -> float | None:
@@ -54,7 +58,7 @@ class ArmTelemetrySource:
             return None
         r = tuple(est.joint_angle_rad)
         applied = tuple(self.frame.joint_torque_nm) if self.frame is not None else ()
-        flying = sp is not None and sp.kind != SetpointKind.IDLE
+        flying = ctl is not None and sp is not None and sp.kind != SetpointKind.IDLE
         tip_mode = flying and sp.arm is not None and sp.arm.kind == ArmTargetKind.TIP
         return ArmTelemetry(
             time_s=est.time_s, joint_rad=r, joint_rate_rad_s=tuple(est.joint_rate_rad_s),
