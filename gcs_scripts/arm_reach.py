@@ -187,6 +187,10 @@ def figures(name, s, start, end, tip_end) -> dict:
         ref_dev.append(min(dev(t_move - 0.0005 * k) for k in range(0, 120)))
     cmax, crms = _stats(com_e)
     tmax, trms = _stats(tip_e)
+    move_c = [math.dist(d["pos"], d["ref"]) for t, d in s if t <= 2.0 and "pos" in d
+              and "ref" in d]
+    move_t = [math.dist(_vec(d, "TIP_"), _vec(d, "TIP_SP_")) for t, d in s if t <= 2.0
+              and _vec(d, "TIP_") and _vec(d, "TIP_SP_")]
     V = [d["LYAP_V"] for _, d in s if "LYAP_V" in d]
     f = {"name": name, "samples": s, "com_max": cmax, "com_rms": crms, "tip_max": tmax,
          "tip_rms": trms, "ranges": ranges,
@@ -199,6 +203,8 @@ def figures(name, s, start, end, tip_end) -> dict:
           f"final {f['com_final'] * 1000:.3f} mm  ({len(com_e)} samples)")
     print(f"    tip error  max {tmax * 1000:8.3f} mm  RMS {trms * 1000:8.3f} mm  "
           f"final {f['tip_final'] * 1000:.3f} mm  ({len(tip_e)} samples)")
+    print(f"    during the move (0-2 s): CoM max {_stats(move_c)[0] * 1000:.3f} mm, tip max "
+          f"{_stats(move_t)[0] * 1000:.3f} mm")
     print(f"    tip {f['tip_dist']:.3f} m from the base centre at the end; reference vs a 2 s "
           f"septic: {f['ref_dev'] * 1000:.2f} mm")
     print("    inputs: " + ", ".join(f"{k} {lo:.3f}..{hi:.3f}" for k, (lo, hi) in ranges.items()))
