@@ -91,13 +91,20 @@ class ArmConfig:
     joints: tuple[ArmJoint, ...]
 
     @staticmethod
-    def from_params(params, n_joints: int) -> "ArmConfig":
-        """Joint j (1-based): range ARM_Jj_MIN..ARM_Jj_MAX [rad]; PWM map of its channel
-        SERVOn_MIN/TRIM/MAX/REVERSED (n = JOINT_SERVO_CHANNELS[j-1])."""
+    def from_params(params, n_joints: int, limits=()) -> "ArmConfig":
+        """Joint j (1-based): range ARM_Jj_MIN..ARM_Jj_MAX [rad], inside the airframe's
+        mechanical range `limits[j-1]` (lo, hi) when given (`joint_limits(airframe)`); PWM map
+        of its channel SERVOn_MIN/TRIM/MAX/REVERSED (n = JOINT_SERVO_CHANNELS[j-1])."""
         joints = []
         for j in range(min(n_joints, len(JOINT_SERVO_CHANNELS))):
             ch = JOINT_SERVO_CHANNELS[j]
             lo, hi = float(params[f"ARM_J{j + 1}_MIN"]), float(params[f"ARM_J{j + 1}_MAX"])
+            lo, hi = min(lo, hi), max(lo, hi)
+            if j < len(limits):
+                mlo, mhi = limits[j]
+                lo, hi = max(lo, mlo), min(hi, mhi)
+                if lo >= hi:                              # no overlap: the mechanical range
+                    lo, hi = mlo, mhi
             pmin, pmax = float(params[f"SERVO{ch}_MIN"]), float(params[f"SERVO{ch}_MAX"])
             trim = min(max(float(params[f"SERVO{ch}_TRIM"]), pmin), pmax)
             joints.append(ArmJoint(min(lo, hi), max(lo, hi), ch, min(pmin, pmax),
@@ -110,6 +117,16 @@ class ArmConfig:
             if j.servo == channel:
                 return i
         return None
+
+
+def joint_limits(airframe) -> tuple[tuple[float, float], ...]:
+    """The mechanical range (lo, hi) [rad] of each joint of the airframe's arm (its `arm`
+    section, sitl/components/arm.py); () without an arm."""
+    comp = getattr(airframe, "component", None)
+    arm = comp("arm") if comp is not None else None
+    if arm is None:
+        return ()
+    return tuple((float(jt.range_rad[0]), float(jt.range_rad[1])) for jt in arm.joints)
 
 
 class ArmTargets:

@@ -18,7 +18,7 @@ from dataclasses import replace as _replace
 
 from autopilot.commander import geofence as gf
 from autopilot.commander import mission_exec as mx
-from autopilot.commander.arm import ArmConfig, ArmTargets
+from autopilot.commander.arm import ArmConfig, ArmTargets, joint_limits
 from autopilot.commander.config import FailsafeConfig, ModeConfig
 from autopilot.commander.failsafe import (BRAKE_LAND, LAND, RTL, TERMINATE, FailsafeState,
                                           batt_action, fence_action)
@@ -137,7 +137,8 @@ class Commander:
         self._fs_check_t = 0.0
         # the arm (issue #10; commander/arm.py): the held target, put on every Setpoint
         n_arm = self.caps.n_arm_joints
-        self.arm_cfg = ArmConfig.from_params(params, n_arm) if n_arm else None
+        self._arm_limits = joint_limits(airframe)
+        self.arm_cfg = ArmConfig.from_params(params, n_arm, self._arm_limits) if n_arm else None
         self.arm_targets = ArmTargets(n_arm) if n_arm else None
         self.arm_telemetry = lambda: None           # set by the loop: () -> ArmTelemetry
         self._arm_clamp_said = -math.inf             # sim time of the last clamp STATUSTEXT
@@ -217,7 +218,8 @@ class Commander:
         self.cfg = self.ctx.cfg = ModeConfig.from_params(self.p)
         self.fs_cfg = FailsafeConfig.from_params(self.p)
         if self.arm_cfg is not None and name.startswith(("ARM_J", "SERVO")):
-            self.arm_cfg = ArmConfig.from_params(self.p, self.caps.n_arm_joints)
+            self.arm_cfg = ArmConfig.from_params(self.p, self.caps.n_arm_joints,
+                                                 self._arm_limits)
 
     def _sticks_now(self):
         if self._sticks is None or self.wall() - self._sticks_wall > STICK_TIMEOUT_WALL_S:

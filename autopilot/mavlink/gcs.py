@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 
-from autopilot.commander.arm import ArmConfig
+from autopilot.commander.arm import ArmConfig, joint_limits
 from autopilot.commander.mode_table import ModeTable
 from autopilot.commander.vehicles import mode_table_for
 from autopilot.mavlink import signing
@@ -66,8 +66,10 @@ class GcsService:
         self._arm_cfg: ArmConfig | None = None
         self._arm_params = params
         self.arm = None
+        self._arm_limits = joint_limits(airframe)
         if self.capabilities.n_arm_joints:
-            self._arm_cfg = ArmConfig.from_params(params, self.capabilities.n_arm_joints)
+            self._arm_cfg = ArmConfig.from_params(params, self.capabilities.n_arm_joints,
+                                                  self._arm_limits)
             params.on_change(self._arm_param_changed)
             self.arm = ArmComponent(self)
         self.ident.arm_config = self.arm_config
@@ -171,7 +173,8 @@ class GcsService:
     def _arm_param_changed(self, name: str, value: float) -> None:
         if name.startswith(("ARM_J", "SERVO")):
             self._arm_cfg = ArmConfig.from_params(self._arm_params,
-                                                  self.capabilities.n_arm_joints)
+                                                  self.capabilities.n_arm_joints,
+                                                  self._arm_limits)
 
     # -- sending -------------------------------------------------------------------------------
     def _send_due(self, status, now: float) -> None:

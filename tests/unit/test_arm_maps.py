@@ -65,3 +65,18 @@ def test_targets_seq_and_denials():
     assert t.release_world_tip((0.1, 0.2))
     assert t.target.kind == ArmTargetKind.JOINTS and t.target.joint_rad == (0.1, 0.2)
     assert t.target.seq == 3 and not t.release_world_tip((0.0, 0.0))
+
+
+def test_joint_range_inside_the_airframe_mechanical_range():
+    from autopilot.commander.arm import joint_limits
+    from sitl.airframe import load_airframe
+    af = load_airframe("hexarm_ideal")
+    lim = joint_limits(af)
+    assert len(lim) == 2 and lim[0][1] == pytest.approx(3.0, abs=1e-4)
+    assert joint_limits(load_airframe("hexa")) == ()
+    p = ParamStore(load_schema())
+    p.set("ARM_J1_MAX", 3.1)
+    p.set("ARM_J2_MIN", -1.0)
+    cfg = ArmConfig.from_params(p, 2, lim)
+    assert cfg.joints[0].hi == pytest.approx(lim[0][1]) and cfg.joints[1].lo == -1.0
+    assert cfg.joints[0].check(3.05) != "" and cfg.joints[1].check(-1.5) != ""
