@@ -30,6 +30,7 @@ from pathlib import Path
 
 from autopilot.allocation.effectiveness import EffectivenessAllocator
 from autopilot.allocation.rotor_monitor import RotorFailureDetector
+from autopilot.app.arm_telemetry import ArmTelemetrySource
 from autopilot.app.physics_link import PhysicsLink, PhysicsLinkTimeout
 from autopilot.app.sensor_frame import StateLineError, parse_state
 from autopilot.commander.commander import Commander
@@ -42,7 +43,7 @@ from autopilot.estimation.truth import TruthEstimator
 from autopilot.mission.store import MissionStore
 from autopilot.params.store import ParamStore, load_schema
 from autopilot.control.phase import PHASES
-from autopilot.vehicle_api import VehicleCapabilities
+from autopilot.vehicle_api import VehicleCapabilities, arm_joint_count
 from autopilot.types import (ActuatorCommand, AllocatorStatus, MotorState, SensorFrame, Setpoint,
                              SetpointKind)
 from sitl.airframe import Airframe
@@ -129,11 +130,16 @@ class Autopilot:
             stage.configure(self.params)
         self.missions = MissionStore(opts.state_dir)
         caps = VehicleCapabilities(full_attitude=self.controller.accepts_full_attitude,
-                                   n_motors=airframe.n_rotors)
+                                   n_motors=airframe.n_rotors,
+                                   n_arm_joints=arm_joint_count(airframe))
         self.commander = Commander(airframe, self.params, origin, self.estimator.name,
                                    missions=self.missions, capabilities=caps)
         self.commander.estimator_report = self._estimator_report
         self.commander.attitude_target = self._attitude_target
+        self.arm_telemetry = None                # airframes with an arm: the arm's telemetry
+        if caps.n_arm_joints:
+            self.arm_telemetry = ArmTelemetrySource(self.controller, airframe)
+            self.commander.arm_telemetry = self.arm_telemetry
         self._report_cache = (-1.0, None)
         self.params.on_change(self._param_changed)
         from autopilot.logs import open_logs
@@ -251,6 +257,9 @@ class Autopilot:
         else:
             self.logs.frame(*rec)
         cm.note_allocation(out, status)
+        if self.arm_telemetry is not None:
+            self.arm_telemetry.note(frame, est, sp, wrench)
+            cm.note_arm_clamp(*self.arm_telemetry.clamp())
 
     # ---------------------------------------------------------------- main loop
     def _overlap(self) -> None:

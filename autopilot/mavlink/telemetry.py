@@ -81,6 +81,7 @@ class Identity:
     wall_time: callable = field(default=time.time)   # SYSTEM_TIME.time_unix_usec
     modes: ModeTable = field(default_factory=lambda: mode_table_for("copter"))
     missions: "MissionService | None" = None   # GcsService's (MISSION_CURRENT)
+    arm_config: callable = field(default=lambda: None)   # GcsService's: the arm's PWM maps
 
     def __post_init__(self):
         if not self.uid:
@@ -269,7 +270,9 @@ _IGNORE_YAW_RATE = 2048
 def position_target_local_ned(status, ident: Identity):
     """The setpoint the position loop tracks (what PX4 streams in offboard): position, velocity and
     acceleration feed-forward, yaw and yaw rate, in MAV_FRAME_LOCAL_NED. Nothing when disarmed or
-    when no position loop runs (STABILIZE); ALT_HOLD reports its climb rate as vz only."""
+    when no position loop runs (STABILIZE); ALT_HOLD reports its climb rate as vz only. Airframes
+    with an arm: the position is the CoM reference x_d(t) the controller tracks (its ARM_MOVE_T
+    septic), velocity and acceleration marked ignored."""
     sp = status.setpoint
     if sp is None or sp.kind in (SetpointKind.IDLE, SetpointKind.ATTITUDE):
         return None
@@ -283,6 +286,11 @@ def position_target_local_ned(status, ident: Identity):
             mask |= _IGNORE_XY
         if not sp.use_position_z:
             mask |= _IGNORE_Z
+    if status.arm is not None and sp.kind == SetpointKind.POSITION:
+        tel = status.arm()                                 # an arm airframe: the CoM reference
+        if tel is not None and tel.com_target_ned_m is not None:   # x_d(t) the law tracks
+            p = tel.com_target_ned_m
+            mask |= _IGNORE_VXY | 0b100000 | _IGNORE_ACC
     return M.MAVLink_position_target_local_ned_message(
         _ms(status.time_s), M.MAV_FRAME_LOCAL_NED, mask, p[0], p[1], p[2], v[0], v[1], v[2],
         a[0], a[1], a[2], sp.yaw_rad, sp.yaw_rate_rad_s)
@@ -335,8 +343,16 @@ def rc_channels(status, ident: Identity):
 
 
 def servo_output_raw(status, ident: Identity):
+    """The outputs sent to the physics (motors first), channels 1-16; with an arm, each joint's
+    channel (9, 10) shows the measured joint angle through its SERVOn PWM map."""
     pwm = [_clamp_int(p, 0, 65535, 0) for p in status.pwm_us[:16]]
     pwm += [0] * (16 - len(pwm))
+    cfg = ident.arm_config() if status.arm is not None else None
+    tel = status.arm() if cfg is not None else None
+    if tel is not None:
+        for joint, r in zip(cfg.joints, tel.joint_rad):
+            if 1 <= joint.servo <= 16:
+                pwm[joint.servo - 1] = _clamp_int(joint.rad_to_pwm(r), 0, 65535, 0)
     return M.MAVLink_servo_output_raw_message(_clamp_int(status.time_s * 1e6, 0, 2 ** 32 - 1) & 0xFFFFFFFF,
                                               0, *pwm)
 
