@@ -68,7 +68,9 @@ def test_arm_commands_and_tip_target_over_mavlink(sitl_factory):
     ack = g.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT, 2e4,
                     component=ARM)
     assert ack.get_srcComponent() == ARM
-    g.wait(lambda: arm_hb, sim_s=5, what="the arm's heartbeat")
+    # the heartbeat is scheduled in wall time (1 Hz), as the vehicle's own: at --speedup 0, 5 s
+    # of simulated time can pass before the first one
+    g.wait(lambda: arm_hb, sim_s=600, wall_s=5, what="the arm's heartbeat")
     assert arm_hb[0].type == M.MAV_TYPE_SERVO and arm_hb[0].autopilot == M.MAV_AUTOPILOT_INVALID
     assert g.heartbeat().type == M.MAV_TYPE_HEXAROTOR
     # the 1.5 s needs a reference shorter than that: ARM_MOVE_T = 1.4 s
