@@ -5,11 +5,16 @@
     sitl-arm-reach --plot reach                         # reach_states.png, reach_inputs.png, reach_V.png
 
 The manoeuvre (HEXARM_NOTES 1.9, sized to Fig. 3's axes): from a hover with the tip hanging
-slightly forward, d0 = tip - CoM = (0.1, 0, 0.40) m NED (joints first posed on the notes' elbow
-branch r2 < 0 by DO_SET_ACTUATOR, then the tip target d0), the CoM moves by (1.8, 0.9, 0) m and the
-tip to d1 = (0, 0.45, 0.05) m from the CoM (0.45 m sideways: beyond the 0.27 m propeller disk; the
-90 deg change of reach direction turns the vehicle), both as 7th-order rest-to-rest references over
-ARM_MOVE_T = 2 s made by the vehicle's controller. Over MAVLink only: the CoM target is a GUIDED
+slightly forward, d0 = tip - CoM = (0.1, 0, 0.40) m NED (a tip target from the hanging arm: the
+IK takes the elbow branch r2 < 0 of Fig. 3, ARM_IK_ELBOW = -1), the CoM moves by (1.8, 0.9, 0) m
+and the tip to d1 = (0, 0.35, 0.25) m from the CoM (0.40 m sideways from the base centre, beyond
+the 0.27 m propeller disk, 0.52 m from it; the 90 deg change of reach direction turns the
+vehicle), both as 7th-order rest-to-rest references over ARM_MOVE_T = 2 s made by the vehicle's
+controller. The notes' d1 = (0, 0.45, 0.05) cannot be held on this Y6 at the end: it puts the
+system CoM 0.086 m ahead of the base centre, past the front rotors (x = 0.0855 m), so no set of
+positive rotor thrusts balances the pitch moment about the CoM (the rear rotors hit MOT_SPIN_MIN
+and the vehicle is lost right after the move); d1 here leaves the CoM 0.051 m forward (rear
+rotors at ~0.8 N each in the final hover). Over MAVLink only: the CoM target is a GUIDED
 SET_POSITION_TARGET_LOCAL_NED (a step within ARM_STEP_MAX reaches the controller as a step), the
 tip target the same message addressed to the arm component (compid 140, MAV_FRAME_LOCAL_NED).
 Run once with ARM_COUPLING = 1 (Prop. 2) and once with ARM_COUPLING = 0 (the baseline), in one
@@ -33,9 +38,8 @@ from gcs_scripts.client import M, ClientError, NoHeartbeat, Vehicle
 
 ARM = 140                                   # MAV_COMP_ID_SERVO1: the arm component
 D0 = (0.1, 0.0, 0.40)                       # tip - CoM at the start, m NED (hanging, forward)
-D1 = (0.0, 0.45, 0.05)                      # ... at the end (reaching sideways)
+D1 = (0.0, 0.35, 0.25)                      # ... at the end (reaching sideways, hoverable)
 MOVE = (1.8, 0.9, 0.0)                      # CoM displacement, m NED
-R0 = (0.43, -1.21)                          # joints at d0 on the elbow branch r2 < 0 (notes 1.8)
 FIG3 = {"THRUST": (11.0, 13.0), "TAU_X": (-2.0, 2.0), "TAU_Y": (-2.0, 2.0), "TAU_Z": (-2.0, 2.0),
         "ARM_T1": (-2.0, 2.0), "ARM_T2": (-1.0, 0.0)}      # Fig. 3's input axes
 BOUNDS = {"com_max": 0.002, "tip_max": 0.003, "tip_dist": 0.45}
@@ -135,12 +139,12 @@ def pose_joints(v: Vehicle, r, seconds: float) -> None:
 
 def run(v: Vehicle, rec: Recorder, coupling: int, start, settle_s: float) -> dict:
     """One manoeuvre with ARM_COUPLING = coupling from a hover at `start`; its figures. The arm
-    is first posed on the notes' elbow branch (R0, joint targets), then given the tip target
-    d0: the IK continues on that branch (from the hanging pose it would pick the other one)."""
+    is first hung (joints 0) and then given the tip target d0: from the straight elbow the IK
+    takes the ARM_IK_ELBOW branch (-1: r2 < 0, Fig. 3's) and keeps it along the manoeuvre."""
     name = "Prop. 2" if coupling else "baseline"
     v.set_param("ARM_COUPLING", coupling, M.MAV_PARAM_TYPE_INT8)
     v.send_position_target(start)
-    pose_joints(v, R0, 3.0)
+    pose_joints(v, (0.0, 0.0), 3.0)
     settle(v, start, _add(start, D0), settle_s)
     end = _add(start, MOVE)
     tip_end = _add(end, D1)
@@ -184,7 +188,7 @@ def figures(name, s, start, end, tip_end) -> dict:
         def dev(t_start):
             return max(math.dist(r, tuple(a + (b - a) * septic((t - t_start) / 2.0)
                                           for a, b in zip(start, end))) for t, r in refs)
-        ref_dev.append(min(dev(t_move - 0.0005 * k) for k in range(0, 120)))
+        ref_dev.append(min(dev(t_move - 0.0005 * k) for k in range(0, 300)))
     cmax, crms = _stats(com_e)
     tmax, trms = _stats(tip_e)
     move_c = [math.dist(d["pos"], d["ref"]) for t, d in s if t <= 2.0 and "pos" in d

@@ -114,3 +114,47 @@ def test_unreachable_target_is_clamped_and_reported():
                        atol=1e-9)
     ik.solve(b3, jt.const(np.array([0.3, 0.0, 0.2])), np.eye(3))
     assert not ik.clamped
+
+
+def _tip_move_from(r_now, preferred=None, d_end=(0.1, 0.0, 0.40), T=1.0, dt=1e-3):
+    """A tip move from the tip of joints r_now (level, hovering) to d_end (FRD from the CoM),
+    solved step by step as the controller does; the r_d jets along it."""
+    ik = TipIK(P)
+    ik.start(np.eye(3), np.asarray(r_now, float), preferred)
+    b3 = jt.const(np.array([0.0, 0.0, 1.0]))            # body z (down), level
+    py = SepticProfile(0.0, tip_from_com_frd(P, np.asarray(r_now, float)), np.array(d_end), T)
+    out = []
+    for t in np.arange(0.0, T + dt, dt):
+        y = py.eval(t)
+        cols, rj = ik.solve(b3, (y[0], y[1], y[2]), np.eye(3))
+        out.append(rj[0].copy())
+    return ik, np.array(out)
+
+
+def test_elbow_branch_from_a_straight_elbow_is_the_preferred_one():
+    """From the hanging pose (r = 0: both elbow branches equally near) the IK takes the
+    preferred branch (ARM_IK_ELBOW; default -1, Fig. 3's r2 < 0) and keeps it; it ends at the
+    notes' d0 joints (0.43, -1.21) with r2 < 0 all along, and the r_d path is continuous."""
+    for pref, sign in ((None, -1.0), (-1, -1.0), (1, 1.0)):
+        ik, rs = _tip_move_from((0.0, 0.0), pref)
+        assert ik.elbow == sign
+        assert np.all(sign * rs[5:, 1] > 0.0)                # on the branch once the elbow bends
+        assert np.max(np.abs(np.diff(rs, axis=0))) < 0.02    # no jump (1 ms steps)
+        end = tip_from_com_frd(P, rs[-1])
+        assert np.linalg.norm(end - np.array([0.1, 0.0, 0.40])) < 1e-9
+    _, rs = _tip_move_from((0.0, 0.0))
+    assert np.allclose(rs[-1], (0.43, -1.21), atol=0.01)
+
+
+def test_elbow_branch_follows_the_bent_arm_whatever_the_preference():
+    """A bent elbow fixes the branch: the sign of the current r2 (the continuous choice; the
+    preference only resolves the straight elbow)."""
+    for r_now, sign in (((0.3, 0.6), 1.0), ((-0.3, -0.6), -1.0), ((0.0, 0.06), 1.0)):
+        for pref in (-1, 1):
+            ik, rs = _tip_move_from(r_now, pref, d_end=(0.25, 0.0, 0.30))
+            assert ik.elbow == sign, (r_now, pref)
+            assert np.all(sign * rs[:, 1] > 0.0)
+    ik, _ = _tip_move_from((0.0, 0.03), 1, d_end=(0.25, 0.0, 0.30))   # |r2| < 0.05: straight
+    assert ik.elbow == 1.0
+    ik, _ = _tip_move_from((0.0, 0.03), -1, d_end=(0.25, 0.0, 0.30))
+    assert ik.elbow == -1.0

@@ -35,6 +35,7 @@ class BaselineOutput:
     R_d: np.ndarray
     r_d: np.ndarray
     x0_d: np.ndarray
+    r_d_dot: np.ndarray | None = None
 
 
 class BaselineLaw:
@@ -105,7 +106,8 @@ class BaselineLaw:
         g_body = R.T @ self.a_g
         gen = self._joint_gravity(r, g_body)
         tau_r = -g.k_r * (r - r_d) - g.k_rd * (rdot - r_d1) - gen
-        return BaselineOutput(u, tau, tau_r, Rd, np.asarray(r_d, float), x0_d)
+        return BaselineOutput(u, tau, tau_r, Rd, np.asarray(r_d, float), x0_d,
+                              np.asarray(r_d1, float))
 
     def _joint_gravity(self, r, g_body) -> np.ndarray:
         p = self.model.params

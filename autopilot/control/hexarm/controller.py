@@ -38,6 +38,7 @@ class HexarmConfig:
     mass_scale: float = 1.0          # ARM_MASS_SCALE
     move_t_s: float = 1.0            # ARM_MOVE_T (Fig. 3 manoeuvre: 2 s)
     thrust_min_n: float = 0.5        # HXA_U_MIN: floor of the thrust state (u > 0 in the seed)
+    ik_elbow: int = -1               # ARM_IK_ELBOW: tip IK's elbow branch from a straight elbow
 
 
 def hexarm_config_from_params(p) -> HexarmConfig:
@@ -46,7 +47,8 @@ def hexarm_config_from_params(p) -> HexarmConfig:
                          k_r=p["HXA_KJ"], k_rd=p["HXA_KJD"], k_u=p["HXA_KU"], k_ud=p["HXA_KUD"],
                          k_w_yaw=p["HXA_KW_YAW"]),
         coupling=bool(int(p["ARM_COUPLING"])), mass_scale=float(p["ARM_MASS_SCALE"]),
-        move_t_s=float(p["ARM_MOVE_T"]), thrust_min_n=float(p["HXA_U_MIN"]))
+        move_t_s=float(p["ARM_MOVE_T"]), thrust_min_n=float(p["HXA_U_MIN"]),
+        ik_elbow=int(p["ARM_IK_ELBOW"]))
 
 
 def arm_params_of(airframe) -> ArmModelParams:
@@ -58,6 +60,20 @@ def arm_params_of(airframe) -> ArmModelParams:
         return reader(airframe)
     from autopilot.control.hexarm.params_from_airframe import arm_model_params
     return arm_model_params(airframe)
+
+
+def joint_damping_of(airframe) -> np.ndarray:
+    """The arm joints' viscous friction b [N m s/rad] the airframe states (its `arm` section);
+    zeros without one. The controller adds b r_d_dot to tau_r (feed-forward along the joint
+    reference, not b r_dot: the friction left over, -b e_rdot, adds to the law's joint damping
+    k_rd, so V-dot (eq. 43) only gains -b |e_rdot|^2; cancelling b r_dot instead removes
+    passive damping the delayed joint loop of the realistic hexarm needs)."""
+    comp = getattr(airframe, "component", None)
+    arm = comp("arm") if comp is not None else None
+    if arm is None:
+        return np.zeros(2)
+    b = [float(getattr(j, "damping_nm_s_rad", 0.0) or 0.0) for j in arm.joints[:2]]
+    return np.array(b + [0.0] * (2 - len(b)))
 
 
 def _euler_of(R: np.ndarray) -> tuple[float, float, float]:
@@ -83,6 +99,7 @@ class HexarmController:
         self.cfg = config
         self.max_thrust = (airframe.max_thrust_n() if airframe is not None
                            else 4.0 * self.true_params.m * float(G_NED[2]))
+        self.joint_damping = joint_damping_of(airframe)
         self._build()
         self.reset()
 
@@ -192,7 +209,7 @@ class HexarmController:
                             self.model_params, r)
                     self._y_prof = SepticProfile(t, y0, y_t, T)
                     law = self.prop2 if self.cfg.coupling else self.baseline
-                    law.ik.start(R, np.asarray(self._last_rd, float))
+                    law.ik.start(R, np.asarray(self._last_rd, float), self.cfg.ik_elbow)
                 self._arm_kind = ArmTargetKind.TIP
 
     def update(self, est: Estimate, sp: Setpoint,
@@ -263,6 +280,8 @@ class HexarmController:
             self.last_lyapunov_v = float("nan")
             self.last_lyapunov_vdot = float("nan")
             self.last_error = {"e_x": x - xd[0], "e_r": r - r_d}
+        if out.r_d_dot is not None:      # the plant's joint friction along the reference
+            tau_r = tau_r + self.joint_damping * out.r_d_dot
         if not (math.isfinite(u_out) and np.all(np.isfinite(tau)) and np.all(np.isfinite(tau_r))):
             return self._restart(t)      # a singular point of the law (alpha = 0, a half turn)
         self._Rd = Rd

@@ -74,15 +74,21 @@ class TipIK:
 
     Branch choice: the sign sigma (forward / aft reach) is chosen when a tip target starts, from
     the current heading (the one needing the smaller turn), and kept; the elbow sign is chosen
-    then from the solution nearest the current joint angles and kept; r1 is unwrapped next to
-    the previous r_d. Singular pose (d along the thrust axis: |b3 x d| < `singular_m`): the
+    then as the sign of the current elbow angle r2 (the branch the arm is on: the two branches
+    meet only at a straight elbow, so this is the continuous choice), and for a straight elbow
+    (|r2| < `straight_rad`, e.g. the hanging pose r = 0, where both are equally near) the
+    `preferred_elbow` (-1: r2 < 0, the seed's Fig. 3 branch; +1: r2 > 0; ARM_IK_ELBOW); then
+    kept; r1 is unwrapped next to the previous r_d. Singular pose (d along the thrust axis: |b3 x d| < `singular_m`): the
     heading is held at the last b1 instead of following d (the hanging pose has every heading).
     Workspace: |w| is clamped into [|L1 - L2| + margin, L1 + L2 - margin] and reported."""
 
-    def __init__(self, params: ArmModelParams, margin_m: float = 0.01, singular_m: float = 0.005):
+    def __init__(self, params: ArmModelParams, margin_m: float = 0.01, singular_m: float = 0.005,
+                 preferred_elbow: float = -1.0, straight_rad: float = 0.05):
         self.set_params(params)
         self.margin = margin_m
         self.singular_m = singular_m
+        self.preferred_elbow = preferred_elbow
+        self.straight_rad = straight_rad
         self.reset()
 
     def set_params(self, params: ArmModelParams):
@@ -99,8 +105,11 @@ class TipIK:
         self.clamp_reason = ""
         self.singular = False
 
-    def start(self, R: np.ndarray, r_now) -> None:
-        """A new tip target: re-choose the branch from the current attitude and joints."""
+    def start(self, R: np.ndarray, r_now, preferred_elbow: float | None = None) -> None:
+        """A new tip target: re-choose the branch from the current attitude and joints
+        (`preferred_elbow`: the branch from a straight elbow, None = keep the current setting)."""
+        if preferred_elbow is not None:
+            self.preferred_elbow = -1.0 if preferred_elbow < 0 else 1.0
         self.sigma = None
         self.elbow = None
         self.last_r = np.asarray(r_now, float).copy()
@@ -153,9 +162,11 @@ class TipIK:
         sols = planar_ik(self.L1, self.L2, w[0][0], w[0][1])
         ref_r = self.last_r if self.last_r is not None else np.zeros(2)
         if self.elbow is None:
-            best = min(sols, key=lambda s: abs(_wrap_near(s[0], ref_r[0]) - ref_r[0])
-                       + abs(_wrap_near(s[1], ref_r[1]) - ref_r[1]))
-            self.elbow = 1.0 if best[1] >= 0.0 else -1.0
+            r2_now = _wrap_near(float(ref_r[1]), 0.0)
+            if abs(r2_now) >= self.straight_rad:
+                self.elbow = 1.0 if r2_now > 0.0 else -1.0
+            else:
+                self.elbow = -1.0 if self.preferred_elbow < 0 else 1.0
         r1, r2 = sols[0] if self.elbow > 0 else sols[1]
         r1 = _wrap_near(r1, ref_r[0])
         r2 = _wrap_near(r2, ref_r[1])

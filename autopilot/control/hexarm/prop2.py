@@ -80,6 +80,7 @@ class Prop2Output:
     e_x: np.ndarray
     e_R: np.ndarray
     e_r: np.ndarray
+    r_d_dot: np.ndarray | None = None
 
 
 class Prop2Law:
@@ -194,4 +195,5 @@ class Prop2Law:
         V = sum(terms)
         Vdot = -(g.k_v * float(e_v @ e_v) + float(et_w @ (self.kw * et_w))
                  + g.k_rd * float(e_rd @ e_rd) + g.k_ud * et_u * et_u)
-        return Prop2Output(float(uddot), tau, tau_r, V, Vdot, Rd, r_d, u_d, e_x, e_R, e_r)
+        return Prop2Output(float(uddot), tau, tau_r, V, Vdot, Rd, r_d, u_d, e_x, e_R, e_r,
+                           np.asarray(r_d1, float))

@@ -4,6 +4,7 @@
 # the paper prints none. SI units throughout (the law's own gains, no ArduPilot equivalent).
 ARM_COUPLING: {type: int8, default: 1, min: 0, max: 1, unit: "", description: "1: seed 001 Prop. 2 (arm coupling modelled); 0: baseline ignoring the coupling"}
 ARM_MASS_SCALE: {type: float, default: 1.0, min: 0.2, max: 5.0, unit: "", description: "Factor on the link masses and inertias in the controller's model (model-mismatch studies; the plant is unchanged)"}
+ARM_IK_ELBOW: {type: int8, default: -1, min: -1, max: 1, unit: "", description: "Elbow branch the tip IK takes when a tip target starts from a straight elbow (|r2| < 0.05 rad, e.g. hanging): -1 r2 < 0 (seed 001 Fig. 3), 1 r2 > 0 (0 counts as 1); otherwise the branch the arm is on"}
 ARM_MOVE_T: {type: float, default: 1.0, min: 0.0, max: 30.0, unit: "s", description: "Duration of the 7th-order reference for a new CoM, yaw, joint or tip target (0: raw steps)"}
 HXA_KX: {type: float, default: 12.6, min: 0.0, max: 200.0, unit: "N/m", description: "Position stiffness k_x of alpha (eq. 15)"}
 HXA_KV: {type: float, default: 8.4, min: 0.0, max: 100.0, unit: "N s/m", description: "Velocity damping k_v of alpha (eq. 15)"}
