@@ -28,7 +28,7 @@ from autopilot.logs.writer import SafeWriter
 import numpy as np
 
 FORMAT_NAME = "pysitl-flight-log"
-FORMAT_VERSION = 2          # 2: servo_angle, servo_cmd, rotor_speed_meas appended
+FORMAT_VERSION = 3          # 2: servo_angle, servo_cmd, rotor_speed_meas appended; 3: joint_angle
 MAX_CHANNELS = 16
 FLUSH_EVERY_S = 1.0
 SIGMA_RECHECK = 250       # frames between report() calls when it has no sigma
@@ -89,6 +89,9 @@ FIELDS = (
      "commanded servo angles in servo order (ActuatorCommand.servo_angle_rad; NaN padded)"),
     ("rotor_speed_meas", "f4", MAX_CHANNELS, "rad/s", "", _CH,
      "measured rotor speeds (SensorFrame.rotor_speed_rad_s; NaN padded)"),
+    # version 3 (appended)
+    ("joint_angle", "f4", MAX_CHANNELS, "rad", "", _CH,
+     "measured arm joint angles in joint order (SensorFrame.joint_angle_rad; NaN padded)"),
 )
 
 _STRUCT_CODE = {"f8": "d", "f4": "f", "i4": "i", "u1": "B", "?": "?"}
@@ -250,6 +253,7 @@ class FlightLog(SafeWriter):
             sa = frame.servo_angle_rad
             sc = out.servo_angle_rad
             rm = frame.rotor_speed_rad_s
+            ja = frame.joint_angle_rad
             self._pack(
                 self._raw, self._n * RECORD_SIZE,
                 frame.time_s, now, frame.frame_count,
@@ -266,7 +270,7 @@ class FlightLog(SafeWriter):
                 *((status.saturated, *status.wrench_achieved) if status is not None
                   else _NO_STATUS), mode, armed,
                 *(sa[:MAX_CHANNELS] + _PAD[len(sa):]), *(sc[:MAX_CHANNELS] + _PAD[len(sc):]),
-                *(rm[:MAX_CHANNELS] + _PAD[len(rm):]))
+                *(rm[:MAX_CHANNELS] + _PAD[len(rm):]), *(ja[:MAX_CHANNELS] + _PAD[len(ja):]))
         except Exception as exc:
             if not self.warnings or "bad record" not in self.warnings[-1]:
                 self._warn(f"flight log: bad record skipped: {exc!r}")

@@ -76,6 +76,12 @@ class Poser:
         jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "root")
         self._root = int(model.jnt_qposadr[jid])
 
+    def missing_fields(self, log_fields) -> dict[str, list[str]]:
+        """Per present kind, the .flight fields its look poses from that a log lacks."""
+        have = set(log_fields)
+        out = {lk.kind: [f for f in lk.log_fields if f not in have] for lk in self.looks}
+        return {k: v for k, v in out.items() if v}
+
     def pose(self, s: PoseSample) -> mujoco.MjData:
         m, d = self.model, self.data
         a = self._root

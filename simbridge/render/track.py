@@ -63,6 +63,10 @@ class Track:
         else:                                       # version-1 logs: the commanded speeds
             self.rotor = np.asarray(rec["rotor_speed"][:, :n_rot], float)
         self.rotor = np.where(np.isfinite(self.rotor), self.rotor, 0.0)
+        arm = self.af.component("arm")
+        n_joint = arm.n if arm is not None else 0
+        self.joint = (np.asarray(rec["joint_angle"][:, :n_joint], float)   # version 3 on
+                      if "joint_angle" in self.names and n_joint else None)
 
     @property
     def t_start(self) -> float:
@@ -96,6 +100,8 @@ class Track:
             pos, q = r["est_pos"], r["est_q"]
         else:
             raise ValueError(f"unknown source {source!r}")
+        extra = {"record": r}
+        if self.joint is not None:
+            extra["joint_angle_rad"] = self.joint[k]
         return PoseSample(float(self.t[k]), tuple(float(x) for x in pos),
-                          tuple(float(x) for x in q), self.servo[k], self.rotor[k],
-                          extra={"record": r})
+                          tuple(float(x) for x in q), self.servo[k], self.rotor[k], extra=extra)

@@ -172,6 +172,9 @@ def render_log(log_path, out_path, opts: RenderOptions = RenderOptions()) -> Ren
         f" -> {out_path} ({n} frames {w}x{h} at {plan.fps:g} fps, {opts.camera} camera)")
     if posers[0].unposed:
         say(f"sitl-render: no look for {', '.join(posers[0].unposed)} yet: drawn at rest")
+    for kind, missing in posers[0].missing_fields(names).items():
+        say(f"sitl-render: this log (version {track.header.get('version')}) has no "
+            f"{', '.join(missing)}: {kind} drawn at rest")
     t_start = time.perf_counter()
     last_note = t_start
     try:

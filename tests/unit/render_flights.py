@@ -58,3 +58,20 @@ def biotetra_turn(state_dir, duration: float = 8.0):
     rec.detach()
     logs.close()
     return logs.paths()["flight"]
+
+
+REACH_START_S = 4.0      # about when hexarm_ideal's reach starts in its log
+
+
+def hexarm_reach(state_dir):
+    """hexarm_ideal: take off to 1.5 m, then the joints to (0.6, -0.9) rad (the commander's
+    DO_SET_SERVO path, Commander.set_arm_joints) for 2.5 s and back for 1.5 s."""
+    L, logs, rec = _start(state_dir, "hexarm_ideal", 1.5, 3.0)
+    c = L.commander
+    assert c.set_arm_joints((0.6, -0.9)).result == 0
+    rec.run_for(2.5)
+    assert c.set_arm_joints((0.0, 0.0)).result == 0
+    rec.run_for(1.5)
+    rec.detach()
+    logs.close()
+    return logs.paths()["flight"]

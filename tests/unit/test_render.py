@@ -142,12 +142,85 @@ def test_biotetra_turn_poses_follow_the_logged_servo_angles(biotetra_log):
 
 def test_log_has_the_actuator_truth(biotetra_log):
     h, rec = read_flight_log(biotetra_log)
-    assert h["version"] == 2
+    assert h["version"] == 3
+    assert np.all(np.isnan(rec["joint_angle"]))          # no arm
     assert {"servo_angle", "servo_cmd", "rotor_speed_meas"} <= set(rec.dtype.names)
     assert np.all(np.isfinite(rec["servo_angle"][:, :8])) and np.all(np.isnan(rec["servo_angle"][:, 8:]))
     flying = rec["armed"] & (rec["time_s"] > 3.0)
     assert np.all(rec["rotor_speed_meas"][flying, :4] > 100.0)
     assert h["meta"]["airframe"] == "biotetra"
+
+
+@pytest.fixture(scope="module")
+def hexarm_log(tmp_path_factory):
+    return render_flights.hexarm_reach(tmp_path_factory.mktemp("hexarm"))
+
+
+def test_hexarm_poses_follow_the_logged_joint_angles(hexarm_log):
+    """hexarm_ideal reaching (joints to (0.6, -0.9) rad and back): the log carries the measured
+    joint angles (version 3 `joint_angle`, NaN past the arm's 2 joints), the posed render
+    model's arm joints equal them at every sampled video frame, and the posed arm tip is where
+    the airframe's own kinematics (sitl Arm.points_frd) put it at those angles."""
+    import mujoco
+    from simbridge.components.arm import TIP_SITE, body_name
+    from simbridge.render.scene import Poser, build_render_model
+    from simbridge.render.track import Track
+    from simbridge.render.video import iter_poses
+    from sitl.geometry import quat_to_rot
+
+    tr = Track(hexarm_log)
+    af = tr.af
+    arm = af.component("arm")
+    assert tr.header["version"] == 3 and arm.n == 2
+    ja = tr.rec["joint_angle"]
+    assert np.all(np.isfinite(ja[:, :2])) and np.all(np.isnan(ja[:, 2:]))
+    model = build_render_model(af)
+    poser = Poser(af, model)
+    assert "arm" not in poser.unposed and not poser.missing_fields(tr.names)
+    adr = [model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, body_name(k))]
+           for k in arm.links]
+    tip = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, TIP_SITE)
+    plan = tr.plan(render_flights.REACH_START_S, None, fps=10.0)
+    checked, seen = 0, []
+    for k, i, data in iter_poses(tr, plan, poser):
+        logged = ja[i][:2]
+        assert [data.qpos[a] for a in adr] == [float(x) for x in logged], f"frame {k}"
+        seen.append(np.asarray(logged, float))
+        rot = np.array(quat_to_rot(*tr.rec["true_q"][i])).reshape(3, 3)
+        expect = np.asarray(tr.rec["true_pos"][i], float) + rot @ np.asarray(
+            arm.points_frd(np.asarray(logged, float))[1][-1], float)
+        assert np.allclose(data.site_xpos[tip], expect, atol=1e-5), (k, data.site_xpos[tip], expect)
+        checked += 1
+    assert checked == plan.n_frames >= 30
+    seen = np.array(seen)
+    assert seen[:, 0].max() > 0.5 and seen[:, 1].min() < -0.8, (seen.max(0), seen.min(0))
+
+
+def test_a_log_without_joint_angles_renders_the_arm_at_rest(hexarm_log, tmp_path):
+    """A version-2 log (the header and records without `joint_angle`): the renderer reads it,
+    poses the arm at rest and says so."""
+    from autopilot.logs.flight_log import read_header
+    h, off = read_header(hexarm_log)
+    _, rec = read_flight_log(hexarm_log)
+    old = [f for f in h["fields"] if f["name"] != "joint_angle"]
+    names = [f["name"] for f in old]
+    v2 = rec[names]
+    dt = np.dtype([(n, v2.dtype.fields[n][0]) for n in names])
+    h2 = dict(h, version=2, fields=old, record_size=dt.itemsize)
+    path = tmp_path / "v2.flight"
+    import json
+    path.write_bytes(json.dumps(h2).encode() + b"\n" + v2.astype(dt).tobytes())
+    from simbridge.render.track import Track
+    tr = Track(path)
+    assert tr.joint is None and tr.sample(0).extra.get("joint_angle_rad") is None
+    p = render(path, tmp_path / "v2.gif", "--start", "5", "--end", "5.3", "--size", "160x120",
+               "--fps", "10")
+    assert p.returncode == 0, p.stderr
+    assert "has no joint_angle: arm drawn at rest" in p.stderr
+    p = render(hexarm_log, tmp_path / "v3.gif", "--start", "5", "--end", "5.3", "--size",
+               "160x120", "--fps", "10")
+    assert p.returncode == 0, p.stderr
+    assert "at rest" not in p.stderr
 
 
 def test_viewer_hook_leaves_the_simulation_alone():
@@ -248,3 +321,15 @@ def test_scripts_find_their_run_in_the_state_dir(os4_log):
     (parent / "os4-0").symlink_to(state, target_is_directory=True)
     assert find_run(parent, 1, w0, w1)[0].resolve() == os4_log.resolve()
     assert find_run(parent, 1, float(wall[-1]) + 100.0, float(wall[-1]) + 200.0) is None
+
+
+def test_arm_reach_takes_the_video_args(capsys):
+    """gcs_scripts/arm_reach.py has the experiment scripts' --video, --state-dir, --video-speed
+    (gcs_scripts/video.add_video_args) beside its own --plot PREFIX."""
+    from gcs_scripts import arm_reach
+    with pytest.raises(SystemExit) as e:
+        arm_reach.main(["--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    for opt in ("--video FILE", "--state-dir DIR", "--video-speed X", "--plot PREFIX"):
+        assert opt in out, opt

@@ -10,6 +10,7 @@ with `@look(kind)` in `LOOKS`:
                                  token inertial); never anything the physics has to know
     __init__(af, model)          bind to the compiled render model (joint addresses, geom ids)
     pose(model, data, s)         put its joints (qpos) and colours for one `PoseSample`
+    log_fields                   the .flight fields its pose reads (a log without them: at rest)
 
 The scene (scene.py) poses the free body from the sample, then calls every look's `pose`: a new
 kind (an arm, control surfaces) is one module here reading its fields of the sample, no branch
@@ -42,6 +43,8 @@ class PoseSample:
 
 class Look:
     kind: ClassVar[str] = ""
+    log_fields: ClassVar[tuple[str, ...]] = ()    # .flight fields its pose needs (older logs
+                                                  # without them: drawn at rest, video.py says so)
 
     @staticmethod
     def present(af) -> bool:
