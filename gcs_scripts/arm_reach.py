@@ -3,6 +3,7 @@
 
     sitl --airframe hexarm_ideal --speedup 0 &          # truth state, ideal motors, unsaturated arm
     sitl-arm-reach --plot reach                         # reach_states.png, reach_inputs.png, reach_V.png
+    sitl-arm-reach --video reach.mp4                    # and the video of the flight (docs/render.md)
 
 The manoeuvre (HEXARM_NOTES 1.9, sized to Fig. 3's axes): from a hover with the tip hanging
 slightly forward, d0 = tip - CoM = (0.1, 0, 0.40) m NED (a tip target from the hanging arm: the
@@ -32,9 +33,11 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 
 from gcs_scripts import script_parser
 from gcs_scripts.client import M, ClientError, NoHeartbeat, Vehicle
+from gcs_scripts.video import add_video_args, save_video
 
 ARM = 140                                   # MAV_COMP_ID_SERVO1: the arm component
 D0 = (0.1, 0.0, 0.40)                       # tip - CoM at the start, m NED (hanging, forward)
@@ -241,6 +244,7 @@ def main(argv=None) -> int:
     ap.add_argument("--plot", default=None, metavar="PREFIX",
                     help="save PREFIX_states.png, PREFIX_inputs.png, PREFIX_V.png")
     ap.add_argument("--wall-timeout", type=float, default=60.0, help="dead-link timeout, s")
+    add_video_args(ap)                  # --video, --state-dir, --video-speed (gcs_scripts/video.py)
     args = ap.parse_args(argv)
     v = Vehicle(args.connect, wall_timeout=args.wall_timeout, echo_texts=True)
     print(f"arm_reach: waiting for a vehicle on {args.connect}")
@@ -249,6 +253,7 @@ def main(argv=None) -> int:
     except NoHeartbeat:
         print("FAIL: no heartbeat")
         return 1
+    wall0 = time.time()
     rec = Recorder()
     v.listeners.append(rec)
     try:
@@ -260,6 +265,7 @@ def main(argv=None) -> int:
         pose_joints(v, (0.0, 0.0), 3.0)                # hang the arm for the landing
     except ClientError as exc:
         print(f"FAIL: {exc}")
+        save_video(args, v, wall0)
         return 1
     finally:
         v.listeners.remove(rec)
@@ -271,6 +277,7 @@ def main(argv=None) -> int:
         print(f"  landed and disarmed {v.land(sim_s=60):.1f} s after LAND")
     except ClientError as exc:
         print(f"  WARNING: landing: {exc}")
+    save_video(args, v, wall0)
     if args.plot:
         save_plots(args.plot, seed, base)
     bad = check(seed)
