@@ -100,8 +100,9 @@ class Track:
             pos, q = r["est_pos"], r["est_q"]
         else:
             raise ValueError(f"unknown source {source!r}")
-        extra = {"record": r}
+        kind_fields = {"record": r}
         if self.joint is not None:
-            extra["joint_angle_rad"] = self.joint[k]
+            kind_fields["joint_angle_rad"] = self.joint[k]
         return PoseSample(float(self.t[k]), tuple(float(x) for x in pos),
-                          tuple(float(x) for x in q), self.servo[k], self.rotor[k], extra=extra)
+                          tuple(float(x) for x in q), self.servo[k], self.rotor[k],
+                          kind_fields=kind_fields)

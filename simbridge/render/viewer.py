@@ -26,7 +26,7 @@ def sample_from_state(state: dict) -> PoseSample:
     return PoseSample(float(state.get("timestamp", 0.0)), tuple(state["position"]),
                       tuple(state["quaternion"]), tuple(state.get("servos") or ()),
                       tuple(state.get("rpm") or ()),
-                      extra={"joint_angle_rad": tuple(angles)} if angles else {})
+                      kind_fields={"joint_angle_rad": tuple(angles)} if angles else {})
 
 
 class LiveViewer:

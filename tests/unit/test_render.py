@@ -212,7 +212,7 @@ def test_a_log_without_joint_angles_renders_the_arm_at_rest(hexarm_log, tmp_path
     path.write_bytes(json.dumps(h2).encode() + b"\n" + v2.astype(dt).tobytes())
     from simbridge.render.track import Track
     tr = Track(path)
-    assert tr.joint is None and tr.sample(0).extra.get("joint_angle_rad") is None
+    assert tr.joint is None and tr.sample(0).kind_fields.get("joint_angle_rad") is None
     p = render(path, tmp_path / "v2.gif", "--start", "5", "--end", "5.3", "--size", "160x120",
                "--fps", "10")
     assert p.returncode == 0, p.stderr

@@ -38,7 +38,7 @@ class PoseSample:
     q_ned_frd: Sequence[float]
     servo_angle_rad: Sequence[float] = ()          # measured, servo order (sitl servo_axes)
     rotor_speed_rad_s: Sequence[float] = ()        # measured (or commanded), rotor order
-    extra: dict = field(default_factory=dict)      # more named fields (new kinds' own)
+    kind_fields: dict = field(default_factory=dict)   # more named fields (new kinds' own)
 
 
 class Look:
