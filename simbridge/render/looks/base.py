@@ -10,6 +10,7 @@ with `@look(kind)` in `LOOKS`:
                                  token inertial); never anything the physics has to know
     __init__(af, model)          bind to the compiled render model (joint addresses, geom ids)
     pose(model, data, s)         put its joints (qpos) and colours for one `PoseSample`
+    log_fields                   the .flight fields its pose reads (a log without them: at rest)
 
 The scene (scene.py) poses the free body from the sample, then calls every look's `pose`: a new
 kind (an arm, control surfaces) is one module here reading its fields of the sample, no branch
@@ -37,11 +38,13 @@ class PoseSample:
     q_ned_frd: Sequence[float]
     servo_angle_rad: Sequence[float] = ()          # measured, servo order (sitl servo_axes)
     rotor_speed_rad_s: Sequence[float] = ()        # measured (or commanded), rotor order
-    extra: dict = field(default_factory=dict)      # more named fields (new kinds' own)
+    kind_fields: dict = field(default_factory=dict)   # more named fields (new kinds' own)
 
 
 class Look:
     kind: ClassVar[str] = ""
+    log_fields: ClassVar[tuple[str, ...]] = ()    # .flight fields its pose needs (older logs
+                                                  # without them: drawn at rest, video.py says so)
 
     @staticmethod
     def present(af) -> bool:
