@@ -40,7 +40,8 @@ from sitl.geometry import finite as _finite
 
 ITEM_TIMEOUT_S = 0.25          # wall clock; re-request an item not received within this
 UPLOAD_TIMEOUT_S = 8.0         # give the upload up after this long without a new item (ArduPilot)
-DONE_MEMORY_S = 3.0            # a re-sent last item after the final ACK gets that ACK again
+DONE_MEMORY_S = 10.0           # a re-sent last item after the final ACK gets that ACK again:
+                               # longer than a GCS's whole retry budget (QGC: 5 tries, ~1.5 s)
 SET_CURRENT_GRACE_S = 1.0      # report a just-set seq until the vehicle's status shows it
 # A transfer is one round trip per item; the loop services MAVLink at ~60 Hz, so without help
 # 100 items take 1.7 s. While a transfer is active, service() keeps exchanging items with the
