@@ -28,7 +28,8 @@ from __future__ import annotations
 
 import math
 
-from autopilot.mavlink.commands import Cmd, Outcome, cmd_from_int, cmd_from_long
+from autopilot.mavlink.commands import (Cmd, Outcome, cmd_from_int, cmd_from_long,
+                                       get_message_interval, set_message_interval)
 from autopilot.mavlink.dialect import mavlink as M
 from autopilot.mavlink.frames import FrameError, arm_tip_target
 from autopilot.mavlink.streams import LinkStreams
@@ -41,6 +42,10 @@ HEARTBEAT_ID = M.MAVLINK_MSG_ID_HEARTBEAT
 DEFAULT_RATES_HZ = {NVF_ID: 10.0}
 STREAMABLE = frozenset((NVF_ID,))
 TEXT_INTERVAL_S = 2.0                         # rejected tip targets: at most one text per this
+
+
+def _arm_streams(link):
+    return link.arm_streams
 
 
 def _nan(v) -> bool:
@@ -124,22 +129,10 @@ class ArmComponent:
             return disp.do_set_actuator(c, status, ln)
         if c.command == M.MAV_CMD_DO_SET_SERVO:
             return disp.do_set_servo(c, status, ln)
-        st = ln.arm_streams
         if c.command == M.MAV_CMD_SET_MESSAGE_INTERVAL:
-            mid, us = c.p[0], c.p[1]
-            if not _finite(mid) or not _finite(us):
-                return Outcome(MavResult.DENIED)
-            targets = self.gcs.links if (_finite(c.p[6]) and c.p[6] == 2) else [ln]
-            res = MavResult.ACCEPTED
-            for t in targets:
-                res = t.arm_streams.set_interval_us(mid, us)
-            return Outcome(int(res))
+            return set_message_interval(c, ln, self.gcs.links, _arm_streams)
         if c.command == M.MAV_CMD_GET_MESSAGE_INTERVAL:
-            mid = c.p[0]
-            if not _finite(mid) or not 0 <= mid <= 0xFFFF:
-                return Outcome(MavResult.DENIED)
-            return Outcome(MavResult.ACCEPTED, send=[M.MAVLink_message_interval_message(
-                int(mid), st.interval_us(int(mid)))])
+            return get_message_interval(c, ln.arm_streams)
         if c.command == M.MAV_CMD_REQUEST_MESSAGE:
             mid = c.p[0]
             if not _finite(mid) or mid != int(mid):

@@ -252,9 +252,6 @@ class CommandDispatcher:
             return Outcome(MavResult.FAILED)              # e.g. no home yet
         return Outcome(MavResult.ACCEPTED, send=[msg], broadcast=_finite(target) and target == 2)
 
-    def _interval_msg(self, msg_id, link):
-        return M.MAVLink_message_interval_message(int(msg_id) & 0xFFFF,
-                                                  link.streams.interval_us(int(msg_id)))
 
     def _request_message(self, c: Cmd, status, link) -> Outcome:
         mid = c.p[0]
@@ -277,7 +274,7 @@ class CommandDispatcher:
             q = c.p[1]
             if not _finite(q) or not 0 <= q <= 0xFFFF:
                 return Outcome(MavResult.DENIED)
-            return Outcome(MavResult.ACCEPTED, send=[self._interval_msg(q, link)])
+            return Outcome(MavResult.ACCEPTED, send=[interval_message(q, link.streams)])
         return self._send_message(mid, status, link, c.p[6])
 
     def _request_capabilities(self, c: Cmd, status, link) -> Outcome:
@@ -286,20 +283,10 @@ class CommandDispatcher:
         return Outcome(MavResult.ACCEPTED)
 
     def _set_message_interval(self, c: Cmd, status, link) -> Outcome:
-        mid, us = c.p[0], c.p[1]
-        if not _finite(mid) or not _finite(us):
-            return Outcome(MavResult.DENIED)
-        targets = self.ctx.links if (_finite(c.p[6]) and c.p[6] == 2) else [link]
-        res = MavResult.ACCEPTED
-        for ln in targets:
-            res = ln.streams.set_interval_us(mid, us)
-        return Outcome(int(res))
+        return set_message_interval(c, link, self.ctx.links, _autopilot_streams)
 
     def _get_message_interval(self, c: Cmd, status, link) -> Outcome:
-        mid = c.p[0]
-        if not _finite(mid) or not 0 <= mid <= 0xFFFF:
-            return Outcome(MavResult.DENIED)
-        return Outcome(MavResult.ACCEPTED, send=[self._interval_msg(mid, link)])
+        return get_message_interval(c, link.streams)
 
     def _run_prearm_checks(self, c: Cmd, status, link) -> Outcome:
         if status.armed:
@@ -456,3 +443,34 @@ INJECT_FAILURE_SPECS = {
     (_FU_ACCEL, _FT_OK): {"imu": {"accel_bias_step_m_s2": [0.0, 0.0, 0.0]}},
     (_FU_ACCEL, _FT_WRONG): {"imu": {"accel_bias_step_m_s2": [0.5, 0.5, 0.5]}},
 }
+
+
+def _autopilot_streams(link):
+    return link.streams
+
+
+def interval_message(msg_id, streams):
+    """MESSAGE_INTERVAL for `msg_id` as `streams` (one link's table of one component) has it."""
+    return M.MAVLink_message_interval_message(int(msg_id) & 0xFFFF,
+                                              streams.interval_us(int(msg_id)))
+
+
+def set_message_interval(c: Cmd, link, links, streams_of) -> Outcome:
+    """MAV_CMD_SET_MESSAGE_INTERVAL on `link`'s stream table (`streams_of(link)`), or on every
+    link's when param 7 is 2 (all links, as ArduPilot's response_target 2 does)."""
+    mid, us = c.p[0], c.p[1]
+    if not _finite(mid) or not _finite(us):
+        return Outcome(MavResult.DENIED)
+    targets = links if (_finite(c.p[6]) and c.p[6] == 2) else [link]
+    res = MavResult.ACCEPTED
+    for ln in targets:
+        res = streams_of(ln).set_interval_us(mid, us)
+    return Outcome(int(res))
+
+
+def get_message_interval(c: Cmd, streams) -> Outcome:
+    """MAV_CMD_GET_MESSAGE_INTERVAL: MESSAGE_INTERVAL from `streams`."""
+    mid = c.p[0]
+    if not _finite(mid) or not 0 <= mid <= 0xFFFF:
+        return Outcome(MavResult.DENIED)
+    return Outcome(MavResult.ACCEPTED, send=[interval_message(mid, streams)])
