@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from sitl.airframe import AirframeError, load_airframe
-from sitl.cli_common import add_common_arguments, setup_logging
+from sitl.cli_common import add_common_arguments, add_log_arguments, setup_logging
 from sitl.geo import DEFAULT_HOME, parse_home
 from sitl.ports import default_mavlink_urls, physics_port, sysid_for
 
@@ -40,15 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--profile-out", default=None, help="write per-stage timing JSON here at exit")
     ap.add_argument("--physics-timeout", type=float, default=None,
                     help="exit non-zero if the physics does not answer for this many wall seconds")
-    ap.add_argument("--logs", choices=("full", "tlog", "none"), default="full",
-                    help="full: .tlog, .flight and .sensors.jsonl; tlog: the MAVLink log only "
-                         "(no plot_log.py, no replay); none (default full)")
-    ap.add_argument("--log-keep", type=int, default=10, metavar="N",
-                    help="keep the last N runs' logs, delete older ones at start; 0 keeps all "
-                         "(default 10)")
-    ap.add_argument("--log-max-mb", type=float, default=256.0, metavar="MB",
-                    help="each high-rate log (.flight, .sensors.jsonl) stops at this size per "
-                         "run; 0: no cap (default 256)")
+    add_log_arguments(ap)
     ap.add_argument("--ready-fd", type=int, default=None, help=argparse.SUPPRESS)  # sitl's
     add_common_arguments(ap)
     return ap

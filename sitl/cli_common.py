@@ -1,4 +1,5 @@
-"""What every console script shares: `--version`, `--log-level` and the stderr log format.
+"""What the console scripts share: `--version`, `--log-level`, the stderr log format, and the
+autopilot's and sitl's log options.
 
 Diagnostics go through `logging` (one logger per module, `logging.getLogger(__name__)`); the
 console scripts call `setup_logging(prog, level)` once, which prints each record to stderr as
@@ -35,6 +36,22 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
                         metavar="LEVEL",
                         help=f"diagnostics on stderr from this level up: {', '.join(LOG_LEVELS)} "
                              "(default info)")
+
+
+def add_log_arguments(parser: argparse.ArgumentParser) -> None:
+    """`--logs`, `--log-keep` and `--log-max-mb`: what each run writes to <state dir>/logs
+    (the sitl launcher passes them on to the autopilot unchanged)."""
+    parser.add_argument("--logs", choices=("full", "tlog", "none"), default="full",
+                        help="what each run writes to <state dir>/logs: full (.tlog, .flight, "
+                             ".sensors.jsonl: ~1.1 GB per hour at 1x, docs/logs.md), tlog (the "
+                             "MAVLink log only, ~10 MB per hour; no plot_log.py, no replay), "
+                             "none (default full)")
+    parser.add_argument("--log-keep", type=int, default=10, metavar="N",
+                        help="keep the last N runs' logs (older ones deleted at start); 0 keeps "
+                             "all (default 10)")
+    parser.add_argument("--log-max-mb", type=float, default=256.0, metavar="MB",
+                        help=".flight and .sensors.jsonl each stop at this size per run (~27 min "
+                             "at 1x); 0: no cap (default 256)")
 
 
 def setup_logging(prog: str, level: str = "info") -> None:

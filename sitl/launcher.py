@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 from sitl.airframe import AirframeError, available_airframes, load_airframe
-from sitl.cli_common import add_common_arguments, setup_logging
+from sitl.cli_common import add_common_arguments, add_log_arguments, setup_logging
 from sitl.geo import DEFAULT_HOME, parse_home
 from sitl.ports import (MAX_INSTANCE, default_mavlink_urls, free_instance, physics_port,
                         port_free, sysid_for)
@@ -75,16 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "(repeatable; grammar in docs/faults.md)")
     ap.add_argument("--viewer", action="store_true",
                     help="MuJoCo's 3-D viewer on the live simulation (needs a display)")
-    ap.add_argument("--logs", choices=("full", "tlog", "none"), default="full",
-                    help="what each run writes to <state dir>/logs: full (.tlog, .flight, "
-                         ".sensors.jsonl: ~1.1 GB per hour at 1x, docs/logs.md), tlog (the "
-                         "MAVLink log only, ~10 MB per hour), none (default full)")
-    ap.add_argument("--log-keep", type=int, default=10, metavar="N",
-                    help="keep the last N runs' logs (older ones deleted at start); 0 keeps all "
-                         "(default 10)")
-    ap.add_argument("--log-max-mb", type=float, default=256.0, metavar="MB",
-                    help=".flight and .sensors.jsonl each stop at this size per run (~27 min "
-                         "at 1x); 0: no cap (default 256)")
+    add_log_arguments(ap)
     add_common_arguments(ap)
     return ap
 
