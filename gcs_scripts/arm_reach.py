@@ -113,14 +113,7 @@ def fly_start(v: Vehicle, alt: float):
         v.set_rate(mid, FAST_HZ)
     v.set_rate(M.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT, FAST_HZ, component=ARM)
     v.set_param("ARM_MOVE_T", 2.0)
-    v.prepare_guided(sim_s=120)
-    home = v.pos()
-    v.arm()
-    v.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, 0, 0, alt)
-    target = (home[0], home[1], home[2] - alt)
-    v.wait(lambda: abs(v.pos()[2] - target[2]) < 0.02 and abs(v.vel()[2]) < 0.02,
-           "take-off altitude", sim_s=60)
-    return target
+    return v.guided_takeoff(alt, tol=0.02)[1]
 
 
 def settle(v: Vehicle, com, tip, seconds: float) -> None:

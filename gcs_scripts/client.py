@@ -461,6 +461,19 @@ class Vehicle:
         self._command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, 0, 0, alt)
         self.wait(lambda: abs(-self.pos()[2] - alt) < tol, what="take-off altitude", sim_s=sim_s)
 
+    def guided_takeoff(self, alt: float, tol: float = 0.05, sim_s: float = 60.0):
+        """prepare_guided, arm, NAV_TAKEOFF `alt` m above where the vehicle stands, and wait
+        until it holds that height (position and climb rate both within `tol`, m and m/s).
+        Returns (home, target): the NED position at arming and the hover point above it."""
+        self.prepare_guided(sim_s=120)    # GUIDED first: after a landing the vehicle is in LAND
+        home = self.pos()
+        self.arm()
+        self._command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, 0, 0, alt)
+        target = (home[0], home[1], home[2] - alt)
+        self.wait(lambda: abs(self.pos()[2] - target[2]) < tol and abs(self.vel()[2]) < tol,
+                  what="take-off altitude", sim_s=sim_s)
+        return home, target
+
     def land(self, sim_s: float = 120.0) -> float:
         """NAV_LAND and wait for the disarm; returns the simulated seconds it took."""
         self._command(M.MAV_CMD_NAV_LAND)

@@ -9,8 +9,6 @@ Quaternions are (w, x, y, z), NED <- FRD, as MAVLink's ATTITUDE_QUATERNION.
 """
 from __future__ import annotations
 
-import math
-
 from gcs_scripts.client import M, ClientError, NoHeartbeat, Vehicle
 from gcs_scripts.video import add_video_args, save_video  # noqa: F401 (the scripts' --video)
 from sitl.geometry import quat_angle_between as quat_angle
@@ -32,14 +30,7 @@ def start(v: Vehicle, estimator: str, alt: float, extra_params: dict | None = No
         print(f"  estimator: {estimator}")
     for name, (value, ptype) in (extra_params or {}).items():
         v.set_param(name, value, ptype)
-    v.prepare_guided(sim_s=120)        # GUIDED first: after a landing the vehicle is in LAND
-    home = v.pos()
-    v.arm()
-    v.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, 0, 0, alt)
-    target = (home[0], home[1], home[2] - alt)
-    v.wait(lambda: abs(v.pos()[2] - target[2]) < 0.05 and abs(v.vel()[2]) < 0.05,
-           "take-off altitude", sim_s=60)
-    return home, target
+    return v.guided_takeoff(alt, tol=0.05)
 
 
 def pass_limit(v: Vehicle, asked: float | None, base: float, per_gps_sigma: float,
