@@ -30,6 +30,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
+from sitl.components.registry import kind_class, registrar
+
 
 @dataclass
 class MjcfPart:
@@ -102,12 +104,6 @@ class PhysicsComponent:
 PHYSICS: dict[str, type[PhysicsComponent]] = {}
 
 
-def physics(kind: str):
-    """Register the simbridge side of component kind `kind` (parse order = build order)."""
-    def register(cls):
-        if kind in PHYSICS:
-            raise ValueError(f"physics for {kind!r} registered twice")
-        cls.kind = kind
-        PHYSICS[kind] = cls
-        return cls
-    return register
+physics = registrar(PHYSICS, "physics for", kind_class)
+"""`@physics(kind)`: register the simbridge side of component kind `kind` (parse order = build
+order)."""

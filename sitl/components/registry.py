@@ -29,11 +29,25 @@ KINDS: dict[str, ComponentKind] = {}
 MAX_CHANNEL = 31          # servo packets carry at most 32 channels (0-based)
 
 
-def component(section: str):
-    """Register `parse(sec, parsed) -> value` for the YAML section `section`."""
-    def register(fn):
-        if section in KINDS:
-            raise ValueError(f"component kind {section!r} registered twice")
-        KINDS[section] = ComponentKind(section, fn)
-        return fn
-    return register
+def registrar(table: dict, what: str, entry: Callable[[str, Any], Any] | None = None):
+    """A decorator factory for a table of kinds: `@deco(kind)` enters the decorated object
+    (or `entry(kind, obj)`) in `table` under `kind`, and refuses a kind registered twice.
+    The airframe's component kinds, simbridge's physics and the renderer's looks use it."""
+    def deco(kind: str):
+        def register(obj):
+            if kind in table:
+                raise ValueError(f"{what} {kind!r} registered twice")
+            table[kind] = obj if entry is None else entry(kind, obj)
+            return obj
+        return register
+    return deco
+
+
+def kind_class(kind: str, cls):
+    """`registrar` entry for classes: the class itself, told its kind (`cls.kind`)."""
+    cls.kind = kind
+    return cls
+
+
+component = registrar(KINDS, "component kind", ComponentKind)
+component.__doc__ = "Register `parse(sec, parsed) -> value` for the YAML section `section`."

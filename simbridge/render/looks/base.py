@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from typing import ClassVar, Sequence
 
 from simbridge.components.base import MjcfPart
+from sitl.components.registry import kind_class, registrar
 
 # visual geoms: no contact, no mass (their bodies carry explicit inertials), group 1
 VISUAL = 'contype="0" conaffinity="0" group="1" density="0"'
@@ -64,15 +65,8 @@ class Look:
 LOOKS: dict[str, type[Look]] = {}
 
 
-def look(kind: str):
-    """Register the look of component kind `kind`."""
-    def register(cls):
-        if kind in LOOKS:
-            raise ValueError(f"look for {kind!r} registered twice")
-        cls.kind = kind
-        LOOKS[kind] = cls
-        return cls
-    return register
+look = registrar(LOOKS, "look for", kind_class)
+"""`@look(kind)`: register the look of component kind `kind`."""
 
 
 def f3(v) -> str:
