@@ -52,14 +52,8 @@ def hexarm_config_from_params(p) -> HexarmConfig:
 
 
 def arm_params_of(airframe) -> ArmModelParams:
-    """The airframe's arm as the model's parameters (arm-plant's reader when present)."""
-    if airframe is None:
-        return ArmModelParams()
-    reader = getattr(ArmModelParams, "from_airframe", None)
-    if reader is not None:
-        return reader(airframe)
-    from autopilot.control.hexarm.params_from_airframe import arm_model_params
-    return arm_model_params(airframe)
+    """The airframe's arm as the model's parameters (the notes' defaults without an airframe)."""
+    return ArmModelParams() if airframe is None else ArmModelParams.from_airframe(airframe)
 
 
 def joint_damping_of(airframe) -> np.ndarray:

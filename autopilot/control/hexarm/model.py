@@ -71,7 +71,7 @@ class ArmModelParams:
 
     @classmethod
     def from_airframe(cls, af) -> "ArmModelParams":
-        """The parameters of an airframe's `arm` section (params_from_airframe.py, arm-plant)."""
+        """The parameters of an airframe's `arm` section (params_from_airframe.py)."""
         from autopilot.control.hexarm.params_from_airframe import arm_model_params
         return arm_model_params(af)
 
