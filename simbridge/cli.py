@@ -152,9 +152,12 @@ def main(argv=None) -> int:
         if viewer is not None:
             viewer.close()
     st = server.stats
-    per = server.busy_s / st["stepped"] * 1e6 if st.get("stepped") else 0.0
+    n = st.get("stepped") or 0
+    per = server.busy_s / n * 1e6 if n else 0.0
+    parts = (f"step {server.step_s / n * 1e6:.1f}, encode {server.encode_s / n * 1e6:.1f}, "
+             f"io {server.io_s / n * 1e6:.1f} us" if n else "")
     log(f"stopped at t={sim.time_s:.3f} s: " + ", ".join(f"{k} {v}" for k, v in st.items())
-        + f", {per:.1f} us per stepped frame"
+        + f", {per:.1f} us per stepped frame ({parts})"
         + "; control " + ", ".join(f"{k} {v}" for k, v in server.control_stats.items()))
     return 0
 

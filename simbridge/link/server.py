@@ -68,6 +68,9 @@ class PhysicsServer:
         self.last_rx = 0.0
         self.cached: bytes | None = None
         self.busy_s = 0.0       # wall time spent handling frames (step + sensors + encoding)
+        self.step_s = 0.0       # ... of which Simulator.step_frame (physics + sensors)
+        self.encode_s = 0.0     # ... of which the JSON state line
+        self.io_s = 0.0         # wall time in sendto of the replies
         self.peer = None        # address of the autopilot served (first servo packet's sender)
         self.stats = {"stepped": 0, "duplicates": 0, "refused": 0, "malformed": 0, "restarts": 0,
                       "foreign": 0}
@@ -114,11 +117,15 @@ class PhysicsServer:
             else:
                 self.stats["refused"] += 1
                 return None
+        t0 = time.perf_counter()
         state = self.sim.step_frame(pkt.pwm_us, pkt.frame_rate_hz)
         state["frame_count"] = fc
         if self.on_state is not None:
             self._state = state
+        t1 = time.perf_counter()
         self.cached = encode_state(state)
+        self.step_s += t1 - t0
+        self.encode_s += time.perf_counter() - t1
         self.last_frame, self.last_rx = fc, now
         self.stats["stepped"] += 1
         return self.cached
@@ -197,12 +204,14 @@ class PhysicsServer:
             data, addr = got
             t0 = clock()
             reply = self.handle(data, addr)
-            self.busy_s += clock() - t0
+            t1 = clock()
+            self.busy_s += t1 - t0
             if reply is not None:
                 try:
                     sock.sendto(reply, addr)
                 except OSError as exc:
                     self.log(f"send to {addr} failed: {exc}")
+                self.io_s += clock() - t1
             if self._state is not None:
                 state, self._state = self._state, None
                 self.on_state(state)
