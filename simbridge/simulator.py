@@ -286,11 +286,14 @@ class Simulator:
                "frame_count": 0,
                "battery": {"voltage": bat.voltage, "current": bat.current,
                            "consumed_mah": bat.consumed_mah},
-               "on_ground": d.ncon > 0, "wind": list(self.wind_ned), "sensors": sensors}
+               "on_ground": d.ncon > 0, "wind": list(self.wind_ned)}
         for meas in self._measured:
             m = meas(qp)
             extra = m.pop("sensors", None)       # a component's simulated sensor (the pitot)
             out.update(m)
             if extra:
                 sensors.update(extra)
+        # last: ArduPilot's parser takes the first match of each name, and `sensors` repeats
+        # `imu`, `gyro`, `airspeed` (tests/unit/test_ardupilot_json_keys.py)
+        out["sensors"] = sensors
         return out
