@@ -12,6 +12,8 @@ pymavlink, then measures simulated seconds per wall second over a 60 s hover. Pr
 
 `--estimator both` flies truth then the EKF back to back (the machine is shared: compare within
 one run) and prints both factors and the EKF's cost per step (the 'estimator' stage).
+RTF_CPROFILE=DIR in the environment runs both processes under cProfile (DIR/autopilot.prof,
+DIR/simbridge.prof).
 `--tree OLD --tree NEW [--repeat N]` flies the same with each source tree on PYTHONPATH,
 alternating (e.g. a `git worktree` of an older commit against this checkout), and prints the
 factors side by side.
@@ -101,9 +103,12 @@ def run(args, estimator: str, tree: str | None = None, airframe: str | None = No
     # cwd: `python -m` puts the working directory before PYTHONPATH on sys.path, so without it
     # every --tree would run the checkout the benchmark is started from
     cwd = str(Path(tree).resolve()) if tree else None
-    sim = subprocess.Popen([py, "-m", "simbridge.cli", "--airframe", airframe,
+    cprof = os.environ.get("RTF_CPROFILE")     # a directory: both processes under cProfile
+    wrap = (lambda name: ["-m", "cProfile", "-o", str(Path(cprof) / f"{name}.prof")]) if cprof \
+        else (lambda name: [])
+    sim = subprocess.Popen([py, *wrap("simbridge"), "-m", "simbridge.cli", "--airframe", airframe,
                             "--port", str(phys_port)], stderr=sim_log, env=env, cwd=cwd)
-    autop = subprocess.Popen([py, "-m", "autopilot.cli", "--airframe", airframe,
+    autop = subprocess.Popen([py, *wrap("autopilot"), "-m", "autopilot.cli", "--airframe", airframe,
                               "--speedup", "0", "--physics", f"127.0.0.1:{phys_port}",
                               "--mavlink", f"udpout:127.0.0.1:{gcs_port}",
                               "--state-dir", str(tmp / "state"), "--profile-out", str(prof)],
@@ -136,12 +141,24 @@ def run(args, estimator: str, tree: str | None = None, airframe: str | None = No
         time.sleep(0.5)
         wait(lambda x: x.get_type() == "SYS_STATUS" and
              x.onboard_control_sensors_health & mavutil.mavlink.MAV_SYS_STATUS_PREARM_CHECK)
-        m.set_mode("GUIDED")
-        wait(lambda x: x.get_type() == "HEARTBEAT" and x.custom_mode == 4)
-        m.mav.command_long_send(m.target_system, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)
-        wait(lambda x: x.get_type() == "COMMAND_ACK" and x.command == 400)
-        m.mav.command_long_send(m.target_system, 1, 22, 0, 0, 0, 0, 0, 0, 0, 10.0)
-        wait(lambda x: x.get_type() == "COMMAND_ACK" and x.command == 22)
+
+        def until(send, cond, timeout=240.0):
+            """send() every 3 s of wall time until a message satisfies cond (a refused mode or
+            arming, e.g. before the EKF has a position, is asked again)."""
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < timeout:
+                send()
+                try:
+                    return wait(cond, 3.0)
+                except RuntimeError:
+                    pass
+            raise RuntimeError("timeout")
+        until(lambda: m.set_mode("GUIDED"),
+              lambda x: x.get_type() == "HEARTBEAT" and x.custom_mode == 4)
+        until(lambda: m.mav.command_long_send(m.target_system, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0),
+              lambda x: x.get_type() == "COMMAND_ACK" and x.command == 400 and x.result == 0)
+        until(lambda: m.mav.command_long_send(m.target_system, 1, 22, 0, 0, 0, 0, 0, 0, 0, 10.0),
+              lambda x: x.get_type() == "COMMAND_ACK" and x.command == 22 and x.result == 0)
         msg = wait(lambda x: x.get_type() == "GLOBAL_POSITION_INT" and x.relative_alt > 9900)
         t_sim0, t_wall0 = msg.time_boot_ms / 1000.0, time.perf_counter()
         cpu0 = (_cpu_s(autop.pid), _cpu_s(sim.pid))

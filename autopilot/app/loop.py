@@ -300,12 +300,13 @@ class Autopilot:
         self._stop = True
 
     def run(self) -> int:
+        speed = self.opts.speedup
         link = PhysicsLink(self.opts.physics_host, self.opts.physics_port, self.frame_rate,
-                           pwm16=bool(self.params["SIM_PWM16"]))
+                           pwm16=bool(self.params["SIM_PWM16"]),
+                           **({"spin_s": 0.0} if speed > 0 else {}))   # paced: never poll
         self.commander.physics_control = link.send_control
         pc = time.perf_counter
         prof = self.prof
-        speed = self.opts.speedup
         self._loop_t0 = pc()
         self._defer_logs = True
         wall0 = None
@@ -353,10 +354,8 @@ class Autopilot:
                         wall0, sim0 = te, frame.time_s
                     target = wall0 + (frame.time_s - sim0) / speed
                     lag = target - pc()
-                    if lag > 0.0005:
-                        time.sleep(lag - 0.0003)     # sleep most of it, spin the last bit
-                    while pc() < target:
-                        pass
+                    if lag > 0.0:
+                        time.sleep(lag)              # no spinning when paced (issue #13)
                     if lag < -0.5:                  # fell far behind: re-anchor, don't sprint
                         wall0, sim0 = pc(), frame.time_s
                     prof["pacing"] += pc() - te

@@ -6,7 +6,9 @@ frame is sent again (the physics side answers a duplicate from its cache without
 wall-clock timeout never advances the simulated clock.
 
 Waiting: a blocking recv costs ~75 us of kernel wake-up per frame; polling the non-blocking
-socket for a short while first takes that to a few us when the physics answers quickly.
+socket for a short while first takes that to a few us when the physics answers quickly. The poll
+window is kept only while it catches the answer (sitl.spin.AdaptiveSpin: on a machine busier
+than its cores polling starves the physics process); `spin_s=0` never polls (paced runs).
 
 Control: `send_control({"fault": {...}})` sends a JSON control datagram (docs/faults.md) to the
 same physics address from the same socket; its `{"fault_ack": ...}` answer arrives among the state
@@ -21,6 +23,7 @@ import time
 import orjson
 
 from sitl.jsonlink import MAGIC_16, MAGIC_FLOAT16, PacketError, decode_state, pack_servo
+from sitl.spin import AdaptiveSpin
 
 
 class PhysicsLinkTimeout(RuntimeError):
@@ -38,6 +41,7 @@ class PhysicsLink:
         self.sock.bind(("127.0.0.1" if host in ("127.0.0.1", "localhost") else "0.0.0.0", 0))
         self.sock.setblocking(False)
         self.spin_s = spin_s
+        self.spin = AdaptiveSpin(spin_s)
         self.resend_s = resend_s
         self.frame_count = -1          # the first frame sent is 0: "a (re)started autopilot"
         self.refused = 0
@@ -64,7 +68,9 @@ class PhysicsLink:
         if overlap is not None:
             overlap()
         t0 = time.perf_counter()
-        spin_end = t0 + self.spin_s
+        spin = self.spin
+        spin_end = t0 + spin.budget()
+        blocked = False
         last_send = t0
         recv = sock.recv
         while True:
@@ -74,6 +80,7 @@ class PhysicsLink:
                 now = time.perf_counter()
                 if now < spin_end:
                     continue
+                blocked = True
                 r, _, _ = select.select([sock], [], [], 0.05)
                 if not r:
                     now = time.perf_counter()
@@ -104,6 +111,7 @@ class PhysicsLink:
                 self.refused += 1          # stale answer to an earlier frame
                 continue
             self.last_raw = data
+            spin.note(not blocked)
             return state
 
     def send_control(self, obj: dict) -> None:

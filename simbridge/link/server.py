@@ -21,7 +21,9 @@ counted in `control_stats` and dropped without an answer.
 
 Waiting: a blocking recv costs ~75 us of wake-up latency, so after each reply the socket is polled
 non-blocking for `spin_s` before falling back to a blocking select with a timeout (which is also
-how `stop()` is noticed).
+how `stop()` is noticed). The poll window is kept only while it catches the next frame
+(sitl.spin.AdaptiveSpin): paced to real time, or on a machine busier than its cores, it does not,
+and the server blocks instead of burning a core.
 """
 from __future__ import annotations
 
@@ -34,6 +36,7 @@ import orjson
 
 from simbridge.faults import FaultError
 from sitl.jsonlink import PacketError, encode_state, unpack_servo
+from sitl.spin import AdaptiveSpin
 
 
 _log = logging.getLogger(__name__)
@@ -53,6 +56,7 @@ class PhysicsServer:
                  foreign_log_s: float = 5.0):
         self.sim, self.spin_s, self.restart_silence_s, self.log = sim, spin_s, restart_silence_s, logger
         self.foreign_log_s = foreign_log_s
+        self.spin = AdaptiveSpin(spin_s)
         # on_state(state dict): called with each stepped frame's state after its reply is sent
         # (the live viewer); None costs one test per frame
         self.on_state = on_state
@@ -191,17 +195,21 @@ class PhysicsServer:
             return None
 
     def serve_forever(self, poll_timeout_s: float = 0.2) -> None:
-        clock, spin, sock = time.perf_counter, self.spin_s, self.sock
+        clock, spin, sock = time.perf_counter, self.spin, self.sock
+        waiting = False          # a blocking select was needed since the last reply
         while not self._stop:
             got = self._recv()
             if got is None:
-                deadline = clock() + spin
+                deadline = clock() + spin.budget()
                 while got is None and clock() < deadline:
                     got = self._recv()
                 if got is None:
+                    waiting = True
                     select.select([sock], [], [], poll_timeout_s)
                     continue
             data, addr = got
+            spin.note(not waiting)
+            waiting = False
             t0 = clock()
             reply = self.handle(data, addr)
             t1 = clock()
