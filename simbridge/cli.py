@@ -5,8 +5,14 @@ import argparse
 import errno
 import logging
 import math
+import os
 import signal
 import sys
+
+if "--viewer" not in sys.argv[1:]:
+    # physics only: MuJoCo's import then skips its OpenGL context (glfw), a third of its
+    # import time (start-up); the live viewer chooses its backend itself (simbridge.render.gl)
+    os.environ.setdefault("MUJOCO_GL", "disable")
 
 from sitl.airframe import AirframeError, load_airframe
 from sitl.cli_common import add_common_arguments, setup_logging

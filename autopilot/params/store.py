@@ -52,12 +52,15 @@ class ParamMeta:
         return self.type != "float"
 
 
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)     # libyaml: start-up
+
+
 def load_schema(schema_dir: Path = SCHEMA_DIR) -> dict[str, ParamMeta]:
     """Read every schema file; ParamError on a duplicate, a bad entry or an out-of-range default."""
     metas: dict[str, ParamMeta] = {}
     for path in sorted(Path(schema_dir).glob("*.yaml")):
         with open(path) as f:
-            raw = yaml.safe_load(f) or {}
+            raw = yaml.load(f, Loader=_YAML_LOADER) or {}
         for name, m in raw.items():
             if name in metas:
                 raise ParamError(f"{path.name}: duplicate parameter {name}")

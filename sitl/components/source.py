@@ -34,8 +34,9 @@ class YSeq(list):
     line: int = 0
 
 
-class _Loader(yaml.SafeLoader):
-    pass
+class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """libyaml's parser where PyYAML has it (10x faster than the pure-Python one: start-up),
+    with the same safe constructors and marks."""
 
 
 def _construct_map(loader: _Loader, node: yaml.MappingNode) -> YMap:
