@@ -21,7 +21,9 @@ counted in `control_stats` and dropped without an answer.
 
 Waiting: a blocking recv costs ~75 us of wake-up latency, so after each reply the socket is polled
 non-blocking for `spin_s` before falling back to a blocking select with a timeout (which is also
-how `stop()` is noticed).
+how `stop()` is noticed). The poll window is kept only while it catches the next frame
+(sitl.spin.AdaptiveSpin): paced to real time, or on a machine busier than its cores, it does not,
+and the server blocks instead of burning a core.
 """
 from __future__ import annotations
 
@@ -34,6 +36,7 @@ import orjson
 
 from simbridge.faults import FaultError
 from sitl.jsonlink import PacketError, encode_state, unpack_servo
+from sitl.spin import AdaptiveSpin
 
 
 _log = logging.getLogger(__name__)
@@ -53,6 +56,7 @@ class PhysicsServer:
                  foreign_log_s: float = 5.0):
         self.sim, self.spin_s, self.restart_silence_s, self.log = sim, spin_s, restart_silence_s, logger
         self.foreign_log_s = foreign_log_s
+        self.spin = AdaptiveSpin(spin_s)
         # on_state(state dict): called with each stepped frame's state after its reply is sent
         # (the live viewer); None costs one test per frame
         self.on_state = on_state
@@ -68,6 +72,9 @@ class PhysicsServer:
         self.last_rx = 0.0
         self.cached: bytes | None = None
         self.busy_s = 0.0       # wall time spent handling frames (step + sensors + encoding)
+        self.step_s = 0.0       # ... of which Simulator.step_frame (physics + sensors)
+        self.encode_s = 0.0     # ... of which the JSON state line
+        self.io_s = 0.0         # wall time in sendto of the replies
         self.peer = None        # address of the autopilot served (first servo packet's sender)
         self.stats = {"stepped": 0, "duplicates": 0, "refused": 0, "malformed": 0, "restarts": 0,
                       "foreign": 0}
@@ -114,11 +121,15 @@ class PhysicsServer:
             else:
                 self.stats["refused"] += 1
                 return None
+        t0 = time.perf_counter()
         state = self.sim.step_frame(pkt.pwm_us, pkt.frame_rate_hz)
         state["frame_count"] = fc
         if self.on_state is not None:
             self._state = state
+        t1 = time.perf_counter()
         self.cached = encode_state(state)
+        self.step_s += t1 - t0
+        self.encode_s += time.perf_counter() - t1
         self.last_frame, self.last_rx = fc, now
         self.stats["stepped"] += 1
         return self.cached
@@ -184,25 +195,31 @@ class PhysicsServer:
             return None
 
     def serve_forever(self, poll_timeout_s: float = 0.2) -> None:
-        clock, spin, sock = time.perf_counter, self.spin_s, self.sock
+        clock, spin, sock = time.perf_counter, self.spin, self.sock
+        waiting = False          # a blocking select was needed since the last reply
         while not self._stop:
             got = self._recv()
             if got is None:
-                deadline = clock() + spin
+                deadline = clock() + spin.budget()
                 while got is None and clock() < deadline:
                     got = self._recv()
                 if got is None:
+                    waiting = True
                     select.select([sock], [], [], poll_timeout_s)
                     continue
             data, addr = got
+            spin.note(not waiting)
+            waiting = False
             t0 = clock()
             reply = self.handle(data, addr)
-            self.busy_s += clock() - t0
+            t1 = clock()
+            self.busy_s += t1 - t0
             if reply is not None:
                 try:
                     sock.sendto(reply, addr)
                 except OSError as exc:
                     self.log(f"send to {addr} failed: {exc}")
+                self.io_s += clock() - t1
             if self._state is not None:
                 state, self._state = self._state, None
                 self.on_state(state)
