@@ -74,6 +74,19 @@ class SensorFrame:
 
 
 @dataclass(frozen=True, slots=True)
+class AirspeedEstimate:
+    """The airspeed stage's output (autopilot/estimation/airspeed.py): what controllers and
+    VFR_HUD / AOA_SSA use. AoA and sideslip from the air-relative velocity in body axes, as
+    ArduPilot's AP_AHRS::update_AOA_SSA (ground velocity minus the wind estimate)."""
+    airspeed_m_s: float              # pitot when used and healthy, else |v - wind| (synthetic)
+    wind_ned_m_s: Vec3               # wind estimate (horizontal; vertical wind taken as 0)
+    air_vel_frd_m_s: Vec3            # R^T (v - wind): seed 002's v^a in body axes
+    aoa_rad: float                   # atan2(v^a_z, v^a_x)
+    ssa_rad: float                   # asin(v^a_y / |v^a|)
+    from_sensor: bool                # the pitot gave airspeed_m_s this step
+
+
+@dataclass(frozen=True, slots=True)
 class Estimate:
     time_s: float
     pos_ned_m: Vec3
@@ -87,6 +100,8 @@ class Estimate:
     # eq. 5-8: x = x0 + R p_c(r)), q/omega the base's (autopilot/estimation/com_reference.py)
     joint_angle_rad: tuple[float, ...] = ()
     joint_rate_rad_s: tuple[float, ...] = ()
+    # airframes with wings or a pitot: the airspeed stage's estimate (None on the others)
+    airspeed: AirspeedEstimate | None = None
 
 
 class SetpointKind(IntEnum):

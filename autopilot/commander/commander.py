@@ -765,6 +765,7 @@ class Commander:
             sensors=sensors,
             prearm_ok=not fails, prearm_failures=fails,
             target_pos_ned_m=tuple(ctx.shaper.goal) if self.armed else None,
+            airspeed_m_s=est.airspeed.airspeed_m_s if est.airspeed is not None else 0.0,
             mission_seq=min(r.seq, max(0, len(r.items) - 1)),
             mission_state=r.state,
             fence_breached=self.fs.fence_breach,

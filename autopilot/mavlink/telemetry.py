@@ -240,6 +240,16 @@ def vfr_hud(status, ident: Identity):
                                      _clamp_int(status.throttle_pct, 0, 100, 0), alt, -v[2])
 
 
+def aoa_ssa(status, ident: Identity):
+    """AOA_SSA (ardupilotmega): angle of attack and sideslip [deg] of the airspeed stage
+    (airframes with wings or a pitot; nothing on the others)."""
+    a = status.estimate.airspeed
+    if a is None:
+        return None
+    return M.MAVLink_aoa_ssa_message(_clamp_int(status.time_s * 1e6, 0, 2 ** 63 - 1),
+                                     _f(math.degrees(a.aoa_rad)), _f(math.degrees(a.ssa_rad)))
+
+
 def home_position(status, ident: Identity):
     h = status.home
     if h is None:
@@ -442,6 +452,7 @@ BUILDERS = {
     M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: local_position_ned,
     M.MAVLINK_MSG_ID_GPS_RAW_INT: gps_raw_int,
     M.MAVLINK_MSG_ID_VFR_HUD: vfr_hud,
+    M.MAVLINK_MSG_ID_AOA_SSA: aoa_ssa,
     M.MAVLINK_MSG_ID_HOME_POSITION: home_position,
     M.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: gps_global_origin,
     M.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: position_target_local_ned,
