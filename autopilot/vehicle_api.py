@@ -124,7 +124,7 @@ class VehicleStatus:
     battery_voltage_v: float
     battery_current_a: float
     battery_remaining_pct: int          # -1 unknown
-    battery_consumed_mah: float
+    battery_consumed_mah: float         # charge drawn since boot (integral of I dt)
     throttle_pct: int
     rotor_speed_rad_s: tuple[float, ...]
     pwm_us: tuple[float, ...]
@@ -133,6 +133,7 @@ class VehicleStatus:
     prearm_failures: tuple[str, ...] = ()
     target_pos_ned_m: Vec3 | None = None
     airspeed_m_s: float = 0.0
+    battery_energy_j: float = 0.0       # energy drawn since boot (integral of V I dt)
     mission_seq: int = 0                # current mission item (MISSION_CURRENT.seq)
     mission_state: int = 1              # MISSION_STATE: 1 NO_MISSION 2 NOT_STARTED 3 ACTIVE 4 PAUSED 5 COMPLETE
     fence_breached: int = 0             # FENCE_BREACH bitmask-ish: 0 none

@@ -109,6 +109,7 @@ class Commander:
         self._landed_since = 0.0
         self._thrust_frac = 0.0
         self._consumed_mah = 0.0
+        self._energy_j = 0.0              # battery energy drawn, integral of V I dt [J]
         self.throttle_pct = 0
         self.last_pwm: tuple[float, ...] = ()
         self.last_rotor: tuple[float, ...] = ()
@@ -761,6 +762,7 @@ class Commander:
             baro_alt_m=self.baro[0], baro_pressure_pa=self.baro[1], baro_temperature_c=self.baro[2],
             battery_voltage_v=bat_v, battery_current_a=fs.battery_current_a if fs else 0.0,
             battery_remaining_pct=remaining, battery_consumed_mah=self._consumed_mah,
+            battery_energy_j=self._energy_j,
             throttle_pct=self.throttle_pct, rotor_speed_rad_s=self.last_rotor, pwm_us=self.last_pwm,
             sensors=sensors,
             prearm_ok=not fails, prearm_failures=fails,
@@ -788,6 +790,7 @@ class Commander:
         if frame.baro_alt_m is not None:
             self.baro = (frame.baro_alt_m, frame.baro_pressure_pa, frame.baro_temperature_c)
         self._consumed_mah += frame.battery_current_a * dt / 3.6
+        self._energy_j += frame.battery_voltage_v * frame.battery_current_a * dt
         weight = self._weight_n
         self._thrust_frac = thrust_n / weight if weight > 0 else 0.0
         if (not self.armed and not self.home_locked and est_health.get("position")

@@ -310,12 +310,15 @@ def attitude_target(status, ident: Identity):
 
 # -- power, time, sensors, outputs ------------------------------------------------------------
 def battery_status(status, ident: Identity):
+    """Battery 0 as ArduPilot sends it: cell-sum voltage in voltages[0], current [cA], charge
+    [mAh] and energy [hJ] drawn since boot (the autopilot's integrals of I and V I), remaining %."""
     volts = [65535] * 10
     volts[0] = _clamp_int(status.battery_voltage_v * 1000.0, 0, 65534, 65535)
     return M.MAVLink_battery_status_message(
         0, M.MAV_BATTERY_FUNCTION_ALL, M.MAV_BATTERY_TYPE_LIPO, 32767, volts,
         _clamp_int(status.battery_current_a * 100.0, -1, 32767, -1),
-        _clamp_int(status.battery_consumed_mah, -1, 2 ** 31 - 1, -1), -1,
+        _clamp_int(status.battery_consumed_mah, -1, 2 ** 31 - 1, -1),
+        _clamp_int(status.battery_energy_j / 100.0, -1, 2 ** 31 - 1, -1),
         _clamp_int(status.battery_remaining_pct, -1, 100, -1), 0, M.MAV_BATTERY_CHARGE_STATE_OK,
         (0, 0, 0, 0), 0, 0)
 

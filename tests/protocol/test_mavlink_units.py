@@ -168,3 +168,17 @@ def test_param_download_rate_large_store(tmp_path):
 
 def test_mavlink2_env_set():
     assert mavutil.mavlink.WIRE_PROTOCOL_VERSION == "2.0"
+
+
+def test_battery_status_reports_current_charge_energy_and_remaining():
+    """BATTERY_STATUS and SYS_STATUS carry the battery in MAVLink's units: cA, mAh, hJ, %, mV."""
+    import dataclasses
+    st = dataclasses.replace(FakeVehicle().status(), battery_voltage_v=15.3, battery_current_a=24.37,
+                             battery_consumed_mah=1234.4, battery_energy_j=68_123.0,
+                             battery_remaining_pct=75)
+    b = T.battery_status(st, IDENT)
+    assert (b.voltages[0], b.current_battery, b.current_consumed) == (15300, 2437, 1234)
+    assert b.energy_consumed == 681 and b.battery_remaining == 75
+    ss = T.sys_status(st, IDENT)
+    assert (ss.voltage_battery, ss.current_battery, ss.battery_remaining) == (15300, 2437, 75)
+    b.pack(M.MAVLink(None, 1, 1))
