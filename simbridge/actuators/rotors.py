@@ -17,6 +17,8 @@ gyroscopic cross product (needs omega) is left to the substep loop.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from sitl.jsonlink import PWM_MAX_US, PWM_MIN_US
@@ -29,6 +31,20 @@ def esc_speed_command(throttle: float, min_speed: float, max_speed: float) -> fl
     if throttle <= 0.0:
         return 0.0
     return min(max_speed, max(min_speed, throttle * max_speed))
+
+
+def advance_ratio(v_axial: float, speed_rad_s: float, radius_m: float) -> float:
+    """J = V / (n D) with n = W / 2 pi [rev/s], D = 2 R; V <= 0 (no inflow) gives 0, a stopped
+    rotor in inflow a large J (its coefficients are 0 there, and so is W^2)."""
+    if v_axial <= 0.0:
+        return 0.0
+    return math.pi * v_axial / (max(speed_rad_s, 1e-6) * radius_m)
+
+
+def advance_factor(k: tuple[float, float, float], j: float) -> float:
+    """C(J) / C(0) = 1 + k1 J + k2 J^2 + k3 J^3, floored at 0 (sitl.components.rotors)."""
+    f = 1.0 + j * (k[0] + j * (k[1] + j * k[2]))
+    return f if f > 0.0 else 0.0
 
 
 def fixed_effectiveness(rotors) -> np.ndarray:
@@ -66,6 +82,15 @@ class RotorSet:
         basis[3, :, 3:6] = -(spin * jr)[:, None] * axes             # -s J_r (dW/dt) a
         basis[4:6, :, 6:9] = (spin * jr)[:, None] * axes            # s J_r W a
         self._basis = basis.reshape(6 * m, 9)
+        # advance ratio: thrust (and its lever) and drag torque scale apart, C_T(J) and C_Q(J)
+        self.has_advance = rm.has_advance
+        if self.has_advance:
+            bt = basis.copy()
+            bq = np.zeros((3, m, 9))
+            drag = (spin * rm.drag_coeff_d)[:, None] * axes          # s d a
+            bt[0:3, :, 3:6] += drag
+            bq[:, :, 3:6] = -drag
+            self._basis_t, self._basis_q = bt.reshape(6 * m, 9), bq.reshape(3 * m, 9)
         self.speed = [0.0] * m
         self._cache: dict[tuple[int, float], tuple[np.ndarray, float]] = {}
         self._lin_cache: dict[tuple[int, float], tuple[list, float]] = {}
@@ -110,6 +135,18 @@ class RotorSet:
         s = np.array([(x * x, x * y, y * y, x - y, x, y) for x, y in zip(w0, wc)]).T   # (6, m)
         self.speed = [y + (x - y) * e_n for x, y in zip(w0, wc)]
         return ((coef[:, :, None] * s).reshape(n, -1) @ self._basis).tolist()
+
+    def plan_advance(self, w_cmd: list[float], n: int, dt: float, ft, fq) -> list[list[float]]:
+        """`plan` with per-rotor thrust factors ft = C_T(J)/C_T(0) and torque factors fq (held
+        over the frame)."""
+        coef, e_n = self._coefficients(n, dt)
+        w0, wc = self.speed, w_cmd
+        s = np.array([(x * x, x * y, y * y, x - y, x, y) for x, y in zip(w0, wc)]).T   # (6, m)
+        self.speed = [y + (x - y) * e_n for x, y in zip(w0, wc)]
+        sq = s[0:3] * fq
+        s[0:3] *= ft
+        return ((coef[:, :, None] * s).reshape(n, -1) @ self._basis_t
+                + (coef[:, 0:3, None] * sq).reshape(n, -1) @ self._basis_q).tolist()
 
     def speed_plan(self, w_cmd: list[float], n: int, dt: float) -> list[tuple[list, list]]:
         """Advance the motors over n substeps of dt like `plan`; per substep (W_mid, dW/dt), one

@@ -27,8 +27,14 @@ inflow V = max(0, (v_air + omega x p) . a) through the disc: the ideal power T (
 v_i = -V/2 + sqrt(V^2/4 + T/(2 rho A)), divided by the hover figure of merit the static model
 implies (d W^3 = T v_h / FM, v_h = sqrt(T/(2 rho A))), i.e. P = d W^3 (V + v_i) / v_h: d W^3 in
 hover, the useful power T V plus the induced power in cruise (several times the static d W^3
-at the same speed). Thrust b W^2 and the reaction torque keep the static model (seed 002
-eq. 3 neglects v^a on the propellers).
+at the same speed): what energy conservation asks of a rotor whose thrust stays b W^2 in inflow.
+
+Advance ratio (rotor models with `thrust_advance`/`torque_advance`, sitl.components.rotors;
+notes 3.5, PX4 SIH's Thruster): J = V/(n D) from the same axial inflow at the frame's start,
+thrust b W^2 C_T(J)/C_T(0), drag torque d W^2 C_Q(J)/C_Q(0) (held over the frame like the motor
+command), and the shaft power is that torque times W, d W^3 C_Q(J)/C_Q(0) (propeller data
+replace momentum theory there). Without coefficients thrust and torque keep the static model
+(seed 002 eq. 3 neglects v^a on the propellers) and the code path is the static one.
 """
 from __future__ import annotations
 
@@ -36,7 +42,7 @@ import math
 
 import numpy as np
 
-from simbridge.actuators.rotors import RotorSet
+from simbridge.actuators.rotors import RotorSet, advance_factor, advance_ratio
 from simbridge.components.base import MjcfPart, PhysicsComponent, physics
 from simbridge.components.hinges import carrier_body
 from simbridge.environment import atmosphere
@@ -76,11 +82,22 @@ class _Mounted:
             blk[3:6, 3 * c:3 * c + 3] = (px - r.spin * k2 * np.eye(3)) @ base
             blk[6:9, 3 * (m + c):3 * (m + c) + 3] = base
             blk[9:12, 3 * (2 * m + c):3 * (2 * m + c) + 3] = base
+        self.advance = rm.has_advance
+        self.ft, self.fq = [1.0] * m, [1.0] * m     # C_T(J)/C_T(0), C_Q(J)/C_Q(0) this frame
+        if self.advance:        # the drag torque on its own columns: [u; uq; h; e]
+            blk2 = np.zeros((12, 12 * m))
+            blk2[:, 0:3 * m] = blk[:, 0:3 * m]
+            blk2[:, 6 * m:] = blk[:, 3 * m:]
+            for c, r in enumerate(rotors):
+                base = np.asarray(af.hinges[hid[r.mount]].frame_frd, float)
+                blk2[3:6, 3 * c:3 * c + 3] += r.spin * k2 * base
+                blk2[3:6, 3 * (m + c):3 * (m + c) + 3] = -r.spin * k2 * base
+            blk = blk2
         self._blk = blk
         # every rotor along its hinge frame's z (the usual design): g = (ca sb, sa, ca cb)
         self.canonical = all((x, y, z) == (0.0, 0.0, 1.0) for _, _, x, y, z in self.rows)
         self._canon_rows = [(jo, ji) for jo, ji, _, _, _ in self.rows]
-        self._vec = np.zeros(9 * m)
+        self._vec = np.zeros((12 if self.advance else 9) * m)
         self._out = np.zeros(12)
         self.href = None
 
@@ -108,6 +125,8 @@ class _Mounted:
 
     def substep(self, hdt: float, wm: list, wd: list) -> list[float]:
         """[F(3), T(3), H(3), dH/dt|body(3)] FRD of these rotors over this substep."""
+        if self.advance:
+            return self._substep_advance(hdt, wm, wd)
         hp = self.hp
         if self.href is None:
             self.href = self.momentum(hp.start, [w - hdt * r for w, r in zip(wm, wd)])
@@ -172,6 +191,47 @@ class _Mounted:
         return self._out.tolist()
 
 
+    def _substep_advance(self, hdt: float, wm: list, wd: list) -> list[float]:
+        """`substep` with this frame's advance-ratio factors: thrust b W^2 ft along g, drag
+        torque -s d W^2 fq g on its own columns of the block."""
+        hp = self.hp
+        if self.href is None:
+            self.href = self.momentum(hp.start, [w - hdt * r for w, r in zip(wm, wd)])
+        href, k1, sjr, ft, fq = self.href, self.k1, self.sjr, self.ft, self.fq
+        inv_dt = 0.5 / hdt
+        u, uq, h, e, hend = [], [], [], [], []
+        if self.canonical:              # g = (ca sb, sa, ca cb), inline (the substep's hot path)
+            cos, sin = math.cos, math.sin
+            mid, end = hp.mid, hp.end
+            gm, ge = [], []
+            for jo, ji in self._canon_rows:
+                for ang, out in ((mid, gm), (end, ge)):
+                    b = ang[jo]
+                    a = ang[ji] if ji >= 0 else 0.0
+                    ca = cos(a)
+                    out += (ca * sin(b), sin(a), ca * cos(b))
+        else:
+            gm, ge = self._dirs(hp.mid), self._dirs(hp.end)
+        for c in range(self.m):
+            j = 3 * c
+            gx, gy, gz = gm[j], gm[j + 1], gm[j + 2]
+            w = wm[c]
+            k = k1 * w * w
+            kt, kq = k * ft[c], k * fq[c]
+            u += (kt * gx, kt * gy, kt * gz)
+            uq += (kq * gx, kq * gy, kq * gz)
+            k = sjr[c] * (w + hdt * wd[c])
+            ex, ey, ez = k * ge[j], k * ge[j + 1], k * ge[j + 2]
+            rx, ry, rz = href[j], href[j + 1], href[j + 2]
+            hend += (ex, ey, ez)
+            h += (0.5 * (ex + rx), 0.5 * (ey + ry), 0.5 * (ez + rz))
+            e += ((ex - rx) * inv_dt, (ey - ry) * inv_dt, (ez - rz) * inv_dt)
+        self.href = hend
+        self._vec[:] = u + uq + h + e
+        np.dot(self._blk, self._vec, out=self._out)
+        return self._out.tolist()
+
+
 @physics("rotors")
 class RotorPhysics(PhysicsComponent):
     @staticmethod
@@ -208,7 +268,16 @@ class RotorPhysics(PhysicsComponent):
         self._disc = [(i, r.model.thrust_coeff_b, r.model.drag_coeff_d,
                        math.pi * r.model.radius_m ** 2)
                       for i, r in enumerate(af.rotors) if r.model.radius_m > 0.0]
+        self._disc_map = {i: (b, dd, area) for i, b, dd, area in self._disc}
+        self._rho = atmosphere.density(0.0)
         self._wind, self._home_alt = (0.0, 0.0, 0.0), 0.0
+        # advance ratio: per rotor (C_T(J), C_Q(J) coefficients, radius) or None; factor lists
+        self._adv = [(r.model.thrust_advance, r.model.torque_advance, r.model.radius_m)
+                     if r.model.has_advance else None for r in af.rotors]
+        self._adv_any = any(a is not None for a in self._adv)
+        self._vax = [0.0] * self.n
+        self._fixed_fac = {g: (np.ones(len(grp[0])), np.ones(len(grp[0])))
+                           for g, grp in enumerate(self.groups) if grp[2].has_advance}
         # per rotor (x, y, z, axis at zero angles, hinge axis or None, servo index)
         self._geom = []
         for r in af.rotors:
@@ -244,8 +313,33 @@ class RotorPhysics(PhysicsComponent):
         off = frame.motor_off
         self.hdt = 0.5 * frame.dt
         pwm, n, dt = frame.pwm_us, frame.n, frame.dt
+        if self._adv_any:
+            self._advance_factors()
+            fixed = self._fixed_fac
+            self._plans = [
+                (rs.speed_plan(rs.commands(pwm, off, inst), n, dt) if mt is not None else
+                 rs.plan_advance(rs.commands(pwm, off, inst), n, dt, *fixed[g]) if g in fixed else
+                 rs.plan(rs.commands(pwm, off, inst), n, dt))
+                for g, (_, inst, rs, mt) in enumerate(self.groups)]
+            return
         self._plans = [(rs.plan if mt is None else rs.speed_plan)(rs.commands(pwm, off, inst), n, dt)
                        for _, inst, rs, mt in self.groups]
+
+    def _advance_factors(self) -> None:
+        """C_T(J)/C_T(0) and C_Q(J)/C_Q(0) of every rotor with an advance-ratio model, from the
+        state at the frame's start (held over the frame, like the motor command)."""
+        vax = self._axial_speeds()
+        w = self.speeds()
+        adv = self._adv
+        for g, (idx, _, rs, mt) in enumerate(self.groups):
+            if not rs.has_advance:
+                continue
+            ft, fq = (mt.ft, mt.fq) if mt is not None else self._fixed_fac[g]
+            for c, i in enumerate(idx):
+                kt, kq, rad = adv[i]
+                j = advance_ratio(vax[i], w[i], rad)
+                ft[c] = advance_factor(kt, j)
+                fq[c] = advance_factor(kq, j)
 
     def frame_plan(self):
         """This frame's fixed-rotor rows [F, T, H] per substep (`RotorSet.plan`), summed over
@@ -319,8 +413,10 @@ class RotorPhysics(PhysicsComponent):
                          a[2] * c + cz * sn + o[2] * k * (1.0 - c)))
         return pos, axes
 
-    def _inflow_power_w(self) -> float:
-        """Shaft power with the axial inflow through each disc (module docstring)."""
+    def _axial_speeds(self) -> list[float]:
+        """Air speed into each rotor's disc along its thrust axis [m/s] (>= 0: climb/cruise
+        inflow; the descent side is clamped to 0), from the body's air-relative velocity plus
+        omega x p at the rotor, on the live axes."""
         d = self.data
         qp, qv = d.qpos.tolist(), d.qvel.tolist()
         rm = quat_to_rot(qp[3], qp[4], qp[5], qp[6])
@@ -331,19 +427,34 @@ class RotorPhysics(PhysicsComponent):
         p, q, r = qv[3:6]
         rho = atmosphere.density(self._home_alt - qp[2])
         pos, axes = self.live_poses(self.hp.current(qp) if self.hp is not None else ())
+        out = self._vax
+        for i in range(self.n):
+            x, y, z = pos[i]
+            a = axes[i]
+            v = ((air[0] + q * z - r * y) * a[0] + (air[1] + r * x - p * z) * a[1]
+                 + (air[2] + p * y - q * x) * a[2])
+            out[i] = v if v > 0.0 else 0.0
+        self._rho = rho
+        return out
+
+    def _inflow_power_w(self) -> float:
+        """Shaft power with the axial inflow through each disc (module docstring)."""
+        vaxes = self._axial_speeds()
+        rho = self._rho
         w = self.speeds()
-        disc = {i: (b, dd, area) for i, b, dd, area in self._disc}
+        disc = self._disc_map
+        adv = self._adv
         total = 0.0
         for i, wi in enumerate(w):
             if i not in disc:
                 total += self.af.rotors[i].model.drag_coeff_d * wi * wi * wi
                 continue
             b, dd, area = disc[i]
-            x, y, z = pos[i]
-            a = axes[i]
-            v = ((air[0] + q * z - r * y) * a[0] + (air[1] + r * x - p * z) * a[1]
-                 + (air[2] + p * y - q * x) * a[2])
-            vax = max(0.0, v)
+            vax = vaxes[i]
+            if adv[i] is not None:          # torque d W^2 C_Q(J)/C_Q(0) times W
+                total += dd * wi * wi * wi * advance_factor(
+                    adv[i][1], advance_ratio(vax, wi, adv[i][2]))
+                continue
             t = b * wi * wi
             static = dd * wi * wi * wi
             if t <= 0.0:

@@ -3,13 +3,21 @@
     rotor_models:                       # one or more; rotors pick one by name
       lift: {thrust_coeff_b: .., drag_coeff_d: .., rotor_inertia_kg_m2: ..,
              motor_time_constant_s: .., max_speed_rad_s: .., min_speed_rad_s: .., idle_speed_rad_s: ..,
-             radius_m: ..}             # optional: the propeller radius for the slipstream
+             radius_m: ..,             # optional: the propeller radius (slipstream, inflow)
+             thrust_advance: [k1, k2, k3], torque_advance: [q1, q2, q3]}   # optional, below
     rotors:                             # in motor-number order (ArduPilot motor i = rotors[i-1])
       - {name: m1, position_frd_m: [x, y, z], axis_frd: [0, 0, -1], spin: 1, channel: 0,
          model: lift, mount: null}
 
 Rotor i: thrust f = b W^2 along its axis, drag torque -spin d W^2 axis (seed 002 Sec. 4.1,
 kappa_i sign); spin = +1 when the rotor's angular velocity points along the thrust axis.
+Advance ratio (notes VTOL_NOTES.md 3.5, PX4 SIH's Thruster): with J = V_axial / (n D) (UIUC's
+convention: n rev/s, D = 2 radius_m, V_axial the air speed into the disc along the thrust axis,
+>= 0), thrust b W^2 C_T(J)/C_T(0) and torque d W^2 C_Q(J)/C_Q(0), the ratios
+1 + k1 J + k2 J^2 + k3 J^3 and 1 + q1 J + q2 J^2 + q3 J^3, floored at 0 (no windmilling). The
+default [0, 0, 0] keeps the static b W^2, d W^2 at every J (seed 002 eq. 3 neglects v^a on the
+propellers; right for multirotors, whose discs see little axial inflow); a rotor with
+coefficients needs radius_m.
 `position_frd_m`/`axis_frd` are at zero hinge angles; a rotor with `mount: H` turns with hinge H
 (sitl/components/hinges.py) and must sit on its pivot (the thrust passes through the hinge).
 """
@@ -32,6 +40,13 @@ class RotorModel:
     idle_speed_rad_s: float
     name: str = "default"
     radius_m: float = 0.0             # propeller radius (slipstream over surfaces); 0: none
+    thrust_advance: tuple[float, float, float] = (0.0, 0.0, 0.0)   # C_T(J)/C_T(0) - 1 = k1 J + ..
+    torque_advance: tuple[float, float, float] = (0.0, 0.0, 0.0)   # C_Q(J)/C_Q(0) - 1 = q1 J + ..
+
+    @property
+    def has_advance(self) -> bool:
+        """Thrust or torque depend on the advance ratio (module docstring)."""
+        return any(self.thrust_advance) or any(self.torque_advance)
 
 
 @dataclass(frozen=True)
@@ -59,7 +74,11 @@ def parse_rotor_models(top: Section, parsed: dict) -> dict[str, RotorModel]:
             max_speed_rad_s=m.num("max_speed_rad_s", positive=True),
             min_speed_rad_s=m.num("min_speed_rad_s", 0.0, nonneg=True),
             idle_speed_rad_s=m.num("idle_speed_rad_s", 0.0, nonneg=True),
-            name=str(name), radius_m=m.num("radius_m", 0.0, nonneg=True))
+            name=str(name), radius_m=m.num("radius_m", 0.0, nonneg=True),
+            thrust_advance=m.vec("thrust_advance", 3, (0.0, 0.0, 0.0)),
+            torque_advance=m.vec("torque_advance", 3, (0.0, 0.0, 0.0)))
+        if out[name].has_advance and out[name].radius_m <= 0.0:
+            raise m.error("thrust_advance", "the advance ratio needs the propeller's radius_m")
         m.done()
     if not out:
         raise sec.error(None, "at least one rotor model is needed")

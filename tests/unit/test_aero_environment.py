@@ -5,6 +5,7 @@ SensorFrame.airspeed; the battery's power is the rotors' shaft power over the mo
 momentum theory with the inflow for rotors with a disc."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -160,8 +161,12 @@ def test_hover_power_is_shaft_power_over_efficiency():
 def test_forward_inflow_power_follows_momentum_theory():
     """Rotors tilted forward (s_0 = 90 deg) in 15 m/s of axial inflow at a cruise thrust: the
     power is d W^3 (V + v_i) / v_h (useful T V plus induced, at the hover figure of merit), many
-    times the static d W^3 at that speed, still far below hover power."""
+    times the static d W^3 at that speed, still far below hover power. (The tiltrotor's rotors
+    without their advance-ratio coefficients: thrust b W^2 at any inflow, tests/unit/
+    test_rotor_advance.py has them.)"""
     af = load_airframe("tiltrotor")
+    af = af.with_rotor_model(dataclasses.replace(af.rotors[0].model, thrust_advance=(0.0,) * 3,
+                                                 torque_advance=(0.0,) * 3))
     sim = Simulator(af)
     w, v = 250.0, 15.0
     sim.set_state(pos_ned=[0, 0, -50.0], vel_ned=[v, 0, 0], rotor_speeds=[w] * 4,

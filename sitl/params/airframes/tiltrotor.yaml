@@ -4,8 +4,8 @@
 # rudder). Seed §4.3: F = F_0(R, v^a) - T_c R Q(s_0) e_3 with Q(s_0^*) = I at hover.
 #
 # STATUS (issue #11, part 1): the physics side is in (wing and tails over +-180 deg, control
-# surfaces, slipstream, wind, gusts, pitot, inflow-dependent power; the rotor thrust is still the
-# static b W^2, no advance-ratio loss); the autopilot flies it only as a quadrotor with the
+# surfaces, slipstream, wind, gusts, pitot, thrust and torque falling with the advance ratio,
+# power from the torque); the autopilot flies it only as a quadrotor with the
 # tilt at hover (controller os4, the generic effectiveness allocation). The tilt-rotor law of
 # §4.3 (body pitch held for best lift, s_0 and T_c giving the force, surfaces allocated with the
 # dynamic pressure) and ArduPlane's QuadPlane modes come next: no forward flight is claimed.
@@ -73,6 +73,14 @@ rotor_models:
     min_speed_rad_s: 0.0
     idle_speed_rad_s: 110.0
     radius_m: 0.127
+    # advance ratio J = V/(n D): FAST-UAV's regression of APC multirotor propellers (Budinger et
+    # al., fastuav PropellerAerodynamicsModel.aero_coefficients_axial) at pitch/diameter 0.5
+    # (10 x 5), as ratios to its J = 0: C_T(0) 0.1195, C_P(0) 0.0466 (this model's static
+    # 0.093 / 0.038 stay, hover unchanged). Thrust falls to 0.45 at J 0.5 and 0 at J 0.74 (its
+    # zero-thrust J, 0.197 + 1.094 P/D); torque and power to 0.78 at J 0.5, 0 at J 0.80. With this
+    # model's C_T(0)/C_P(0) the propulsive efficiency J C_T / C_P peaks at 0.72 near J 0.6.
+    thrust_advance: [-0.5475, -1.1852, 0.1760]
+    torque_advance: [0.8835, -2.6501, 0.0]
 
 rotors:
   - {name: m1, position_frd_m: [0.35, 0.45, -0.03], axis_frd: [0, 0, -1], spin: 1, channel: 4, mount: t1}    # front right, CCW
