@@ -128,3 +128,30 @@ def test_default_flat_plate_drag_matches_the_notes():
     assert default_flat_plate_cd(5.45) == pytest.approx(1.40, abs=0.005)
     assert default_flat_plate_cd(8.5) == pytest.approx(1.54, abs=0.01)
     assert default_lift_slope(5.45) == pytest.approx(4.60, abs=0.01)
+
+
+def test_tiltrotor_control_surfaces_keep_flat_plate_drag_over_their_range():
+    """The tiltrotor's ailerons, elevator and rudder, at their own chord fraction (thin-airfoil
+    tau, C_md) over their whole deflection range: C_D(+-90 deg) stays in [1.1, 2.0] and every
+    coefficient stays continuous across +-180 deg; a deflection changes C_L at 0 by C_La tau
+    delta while attached, and the flat plate's lift at 90 deg is the shifted plate's
+    2 sin^2 cos of 90 deg + tau delta (the plain flap's camber; |C_L| 0 at delta 0)."""
+    surfaces = [s for s in load_airframe("tiltrotor").component("surfaces") if s.control]
+    assert {s.control.channel for s in surfaces} == {0, 1, 3}
+    for s in surfaces:
+        cf = SurfaceCoefficients(s.model)
+        c = s.control
+        lo, hi = c.servo.range_rad
+        for d in np.linspace(lo, hi, 11):
+            for a in (math.pi / 2, -math.pi / 2):
+                cl, cd, _ = cf(a, d, c.tau, c.cm_delta_per_rad)
+                assert 1.1 <= cd <= 2.0, (s.name, d, a, cd)
+                ae = a + c.tau * d
+                assert cl == pytest.approx(2 * math.copysign(1, ae) * math.sin(ae) ** 2
+                                           * math.cos(ae), abs=1e-9)
+            wrap = np.subtract(cf(math.pi, d, c.tau, c.cm_delta_per_rad),
+                               cf(-math.pi + 1e-7, d, c.tau, c.cm_delta_per_rad))
+            assert np.abs(wrap).max() < 1e-5
+            if abs(c.tau * d) < 0.5 * s.model.stall_rad:          # attached: the flap's lift
+                assert cf(0.0, d, c.tau, c.cm_delta_per_rad)[0] == pytest.approx(
+                    s.model.cl0 + s.model.cl_alpha_per_rad * c.tau * d, rel=0.02, abs=1e-3)
