@@ -2,15 +2,24 @@
 
 Command-line contract (stable; scripts and tests outside the repository rely on it):
     sitl [--airframe NAME|PATH.yaml] [--speedup S] [--mavlink URL]... [--instance N]
-         [--home LAT,LON,ALT] [--state-dir DIR] [--logs full|tlog|none] [--log-keep N]
-         [--log-max-mb MB] [--viewer] [--log-level LEVEL] [--version]
+         [--count N] [--offset-line BEARING,DIST] [--home LAT,LON,ALT] [--state-dir DIR]
+         [--logs full|tlog|none] [--log-keep N] [--log-max-mb MB] [--viewer]
+         [--log-level LEVEL] [--version]
 SIGINT/SIGTERM stop both processes and exit 0; if either dies the other is stopped and sitl
 exits non-zero with a one-line reason.
+
+Several vehicles (`--count N`, ArduPilot's --count): instances I..I+N-1, each a simbridge +
+autopilot pair with system id 1+I+k, its own physics port, state dir (`<state-dir>/<airframe>-<n>`)
+and seed (--seed + k), started k*DIST metres from --home along --offset-line. Default links:
+all on udpout 14550 (one QGroundControl sees every vehicle), each on its own MAVSDK port 14540+n;
+given --mavlink URLs: udpout as given, udpin/tcpin ports + 10 k. A vehicle that dies is reported
+by id and the others fly on; sitl then exits non-zero when stopped (or when none is left).
 """
 from __future__ import annotations
 
 import argparse
 import logging
+import math
 import os
 import select
 import shlex
@@ -23,8 +32,8 @@ from pathlib import Path
 
 from sitl.airframe import AirframeError, available_airframes, load_airframe
 from sitl.cli_common import add_common_arguments, add_log_arguments, setup_logging
-from sitl.geo import DEFAULT_HOME, parse_home
-from sitl.ports import (MAX_INSTANCE, default_mavlink_urls, free_instance, physics_port,
+from sitl.geo import DEFAULT_HOME, GeoOrigin, ned_to_geodetic, parse_home
+from sitl.ports import (MAX_INSTANCE, default_mavlink_urls, physics_port,
                         port_free, sysid_for)
 from sitl.slots import die_with_parent
 
@@ -42,6 +51,8 @@ examples:
   sitl --speedup 0 --mavlink udpin:127.0.0.1:14551   as fast as possible, a script connects
   sitl --instance 1                      a second vehicle: sysid 2, physics port 9012, MAVSDK 14541
                                          (plain `sitl` while another runs picks it and says so)
+  sitl --count 3 --speedup 0            three vehicles, sysid 1..3, 5 m apart eastwards; QGC on
+                                         14550 sees all, MAVSDK ports 14540..14542
   sitl --logs tlog                       no high-rate logs (docs/logs.md: ~1.1 GB/h by default)
   sitl --airframe ./my_quad.yaml         your own airframe file (may `inherit: os4`)
 
@@ -64,6 +75,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="instance N: system id 1+N, physics port 9002+10N, MAVSDK port 14540+N "
                          "(default 0; when another sitl holds instance 0's ports and no "
                          "--instance is given, the first free instance, said on start)")
+    ap.add_argument("--count", type=int, default=1, metavar="N",
+                    help="N vehicles, instances I..I+N-1 (I = --instance): system ids, physics "
+                         "ports and state dirs of their own, homes along --offset-line; "
+                         "default 1")
+    ap.add_argument("--offset-line", default="90,5", metavar="BEARING,DIST",
+                    help="with --count: vehicle k starts k*DIST metres from --home along BEARING "
+                         "(degrees from north; default 90,5: 5 m apart eastwards)")
     ap.add_argument("--home", default=None, metavar="LAT,LON,ALT",
                     help=f"start location (default {DEFAULT_HOME.lat_deg},{DEFAULT_HOME.lon_deg},{DEFAULT_HOME.alt_amsl_m:g})")
     ap.add_argument("--state-dir", default=None, metavar="DIR",
@@ -118,14 +136,20 @@ def _busy_listen_url(urls: list[str]) -> str | None:
     return None
 
 
-def _choose_instance(asked: int | None) -> int:
-    """`asked`, or 0, or (none asked and 0 taken) the first free instance; ValueError when the
-    instance's physics port is taken, naming what to do."""
+def _choose_instance(asked: int | None, count: int = 1) -> int:
+    """The first instance of `count` consecutive ones: `asked`, or 0, or (none asked and 0's
+    block taken) the first free block; ValueError when an asked instance's physics port is taken,
+    naming what to do."""
+    def block_free(n: int) -> bool:
+        return n + count - 1 <= MAX_INSTANCE and all(port_free(physics_port(n + k))
+                                                     for k in range(count))
     n = 0 if asked is None else asked
-    if port_free(physics_port(n)):
+    if block_free(n):
         return n
-    other = free_instance(n + 1)
-    taken = f"physics port udp 127.0.0.1:{physics_port(n)} (instance {n}) is in use"
+    other = next((m for m in range(n + 1, MAX_INSTANCE - count + 2) if block_free(m)), None)
+    busy = next(n + k for k in range(count) if not port_free(physics_port(n + k))) \
+        if n + count - 1 <= MAX_INSTANCE else n
+    taken = f"physics port udp 127.0.0.1:{physics_port(busy)} (instance {busy}) is in use"
     if asked is None and other is not None:
         log.warning("%s: another sitl is running here; using --instance %d "
                     "(system id %d, physics port %d)", taken, other, sysid_for(other),
@@ -133,6 +157,37 @@ def _choose_instance(asked: int | None) -> int:
         return other
     hint = f"use --instance {other}" if other is not None else "use --instance N"
     raise ValueError(f"{taken}: another sitl is running here? {hint}")
+
+
+def parse_offset_line(text: str) -> tuple[float, float]:
+    """'BEARING,DIST' (degrees from north, metres) -> (bearing_rad, dist_m); ValueError."""
+    parts = str(text).split(",")
+    if len(parts) != 2:
+        raise ValueError(f"--offset-line must be BEARING,DIST, got {text!r}")
+    bearing, dist = (float(p) for p in parts)
+    if not (math.isfinite(bearing) and math.isfinite(dist)) or not 0.0 <= dist <= 1000.0:
+        raise ValueError(f"--offset-line: bearing finite, distance 0..1000 m, got {text!r}")
+    return math.radians(bearing), dist
+
+
+def vehicle_home(home: GeoOrigin, k: int, offset_line: tuple[float, float]) -> GeoOrigin:
+    """Vehicle k's (0-based) start: `k * dist` metres from `home` along `bearing`, same altitude
+    (sim_vehicle.py's --auto-offset-line rule)."""
+    bearing, dist = offset_line
+    lat, lon, alt = ned_to_geodetic(home, k * dist * math.cos(bearing),
+                                    k * dist * math.sin(bearing), 0.0)
+    return GeoOrigin(lat, lon, alt)
+
+
+def vehicle_urls(urls: list[str], k: int) -> list[str]:
+    """Vehicle k's links from the given ones: `udpout` as given (a station tells vehicles apart
+    by system id), listening `udpin`/`tcpin` ports + 10 k (ArduPilot's 5760 + 10 I)."""
+    out = []
+    for url in urls:
+        kind, _, rest = url.partition(":")
+        host, _, port = rest.rpartition(":")
+        out.append(url if kind == "udpout" or k == 0 else f"{kind}:{host}:{int(port) + 10 * k}")
+    return out
 
 
 def _stop(proc: subprocess.Popen, timeout: float = 3.0) -> None:
@@ -148,6 +203,91 @@ def _stop(proc: subprocess.Popen, timeout: float = 3.0) -> None:
         pass
 
 
+class VehiclePair:
+    """One vehicle: its simbridge and autopilot processes, their commands and readiness."""
+
+    def __init__(self, args, airframe_name: str, k: int, instance: int, home: GeoOrigin,
+                 urls: list[str], state_dir: Path):
+        self.k, self.instance, self.sysid = k, instance, sysid_for(instance)
+        self.home, self.urls, self.state_dir = home, urls, state_dir
+        self.port = physics_port(instance)
+        self.airframe_name = airframe_name
+        home_s = f"{home.lat_deg!r},{home.lon_deg!r},{home.alt_amsl_m!r}"
+        py = sys.executable
+        self.sim_cmd = [py, "-m", "simbridge.cli", "--airframe", args.airframe, "--instance",
+                        str(instance), "--port", str(self.port), f"--home={home_s}",
+                        "--seed", str(args.seed + k), "--log-level", args.log_level]
+        if args.wind:
+            self.sim_cmd += [f"--wind={args.wind}"]      # "=": a negative first component is no flag
+        for spec in args.fault:
+            self.sim_cmd += [f"--fault={spec}"]
+        if args.viewer:
+            self.sim_cmd += ["--viewer"]
+        self.ap_cmd = [py, "-m", "autopilot.cli", "--airframe", args.airframe, "--instance",
+                       str(instance), "--speedup", repr(args.speedup), f"--home={home_s}",
+                       "--physics", f"127.0.0.1:{self.port}", "--state-dir", str(state_dir),
+                       "--physics-timeout", "30", "--log-level", args.log_level,
+                       "--logs", args.logs, "--log-keep", str(args.log_keep),
+                       "--log-max-mb", repr(args.log_max_mb)]
+        for u in urls:
+            self.ap_cmd += ["--mavlink", u]
+        self.sim = self.ap = None
+        self.ready_r: int | None = None
+        self.ready = False
+        self.ended = ""            # why this vehicle stopped ("" while it flies)
+
+    @property
+    def name(self) -> str:
+        return f"vehicle {self.sysid} (instance {self.instance})"
+
+    def start(self, env: dict) -> None:
+        log.debug("simbridge %d: %s", self.sysid, shlex.join(self.sim_cmd))
+        log.debug("autopilot %d: %s", self.sysid, shlex.join(self.ap_cmd))
+        self.state_dir.mkdir(parents=True, exist_ok=True)
+        # children ignore the terminal's Ctrl-C; the launcher stops them in order; if the
+        # launcher is killed (SIGKILL) they get SIGTERM from the kernel instead of living on
+        self.sim = subprocess.Popen(self.sim_cmd, env=env, start_new_session=True,
+                                    preexec_fn=die_with_parent)
+        time.sleep(0.05)
+        # ready: the autopilot writes one byte to this pipe at its first physics frame
+        ready_r, ready_w = os.pipe()
+        self.ap = subprocess.Popen(self.ap_cmd + ["--ready-fd", str(ready_w)], env=env,
+                                   start_new_session=True, pass_fds=(ready_w,),
+                                   preexec_fn=die_with_parent)
+        os.close(ready_w)
+        self.ready_r = ready_r
+
+    def check(self) -> str:
+        """Poll both processes: the reason this vehicle just ended, else ""."""
+        if self.ended:
+            return ""
+        if self.sim.poll() is not None:
+            self.ended = f"simbridge exited with code {self.sim.returncode}"
+        elif self.ap.poll() is not None:
+            self.ended = f"autopilot exited with code {self.ap.returncode}"
+        return self.ended
+
+    def poll_ready(self) -> bool:
+        """Read the ready pipe if it has something; True when this vehicle just became ready."""
+        if self.ready_r is None or not select.select([self.ready_r], [], [], 0)[0]:
+            return False
+        got = os.read(self.ready_r, 1)
+        self.close_ready()                  # EOF without a byte: the exit shows in check()
+        self.ready = bool(got)
+        return self.ready
+
+    def close_ready(self) -> None:
+        if self.ready_r is not None:
+            os.close(self.ready_r)
+            self.ready_r = None
+
+    def stop(self) -> None:
+        self.close_ready()
+        for proc in (self.ap, self.sim):
+            if proc is not None:
+                _stop(proc)
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     setup_logging("sitl", args.log_level)
@@ -156,49 +296,59 @@ def main(argv=None) -> int:
         home = parse_home(args.home) if args.home else DEFAULT_HOME
         if args.speedup < 0 or args.speedup != args.speedup:
             raise ValueError("--speedup must be >= 0")
-        if args.instance is not None and not 0 <= args.instance <= MAX_INSTANCE:
-            raise ValueError(f"--instance must be 0..{MAX_INSTANCE}")
+        if not 1 <= args.count <= MAX_INSTANCE + 1:
+            raise ValueError(f"--count must be 1..{MAX_INSTANCE + 1}")
+        if args.instance is not None and not 0 <= args.instance <= MAX_INSTANCE + 1 - args.count:
+            raise ValueError(f"--instance must be 0..{MAX_INSTANCE + 1 - args.count}"
+                             + (f" with --count {args.count}" if args.count > 1 else ""))
+        offset_line = parse_offset_line(args.offset_line)
         for u in args.mavlink or ():
             _validate_url(u)
-        args.instance = _choose_instance(args.instance)
-        urls = args.mavlink if args.mavlink is not None else default_mavlink_urls(args.instance)
-        busy = _busy_listen_url(urls)
-        if busy:
-            raise ValueError(f"--mavlink {busy}: the port is in use: another sitl is running "
-                             f"here? use --instance N or another port")
+        args.instance = _choose_instance(args.instance, args.count)
+        pairs = []
+        for k in range(args.count):
+            n = args.instance + k
+            urls = (vehicle_urls(args.mavlink, k) if args.mavlink is not None
+                    else default_mavlink_urls(n))
+            busy = _busy_listen_url(urls)
+            if busy:
+                raise ValueError(f"--mavlink {busy}: the port is in use: another sitl is running "
+                                 f"here? use --instance N or another port")
+            if args.state_dir is None:
+                sd = Path("sitl-state") / f"{airframe.name}-{n}"
+            else:
+                sd = Path(args.state_dir) if args.count == 1 else \
+                    Path(args.state_dir) / f"{airframe.name}-{n}"
+            pairs.append(VehiclePair(args, airframe.name, k, n,
+                                     vehicle_home(home, k, offset_line), urls, sd))
     except (AirframeError, ValueError) as exc:
         log.error("%s", exc)
         return 2
-    state_dir = Path(args.state_dir or Path("sitl-state") / f"{airframe.name}-{args.instance}")
-    state_dir.mkdir(parents=True, exist_ok=True)
-    port = physics_port(args.instance)
-    home_s = f"{home.lat_deg},{home.lon_deg},{home.alt_amsl_m}"
-    py = sys.executable
-    sim_cmd = [py, "-m", "simbridge.cli", "--airframe", args.airframe, "--instance",
-               str(args.instance), "--port", str(port), f"--home={home_s}", "--seed", str(args.seed),
-               "--log-level", args.log_level]
-    if args.wind:
-        sim_cmd += [f"--wind={args.wind}"]       # "=": a negative first component is no flag
-    for spec in args.fault:
-        sim_cmd += [f"--fault={spec}"]
-    if args.viewer:
-        sim_cmd += ["--viewer"]
-    ap_cmd = [py, "-m", "autopilot.cli", "--airframe", args.airframe, "--instance",
-              str(args.instance), "--speedup", repr(args.speedup), f"--home={home_s}",
-              "--physics", f"127.0.0.1:{port}", "--state-dir", str(state_dir),
-              "--physics-timeout", "30", "--log-level", args.log_level, "--logs", args.logs,
-              "--log-keep", str(args.log_keep), "--log-max-mb", repr(args.log_max_mb)]
-    for u in urls:
-        ap_cmd += ["--mavlink", u]
 
     speed = "as fast as possible" if args.speedup == 0 else f"{args.speedup:g}x real time"
 
     def banner():
-        print(f"sitl: {airframe.name} ({airframe.description}) | {speed} | sysid "
-              f"{sysid_for(args.instance)} | physics udp 127.0.0.1:{port} | state {state_dir}")
-        for u in urls:
-            print(f"  {_how_to_connect(u)}")
-        print("  Ctrl-C stops both processes.", flush=True)
+        if len(pairs) == 1:
+            p = pairs[0]
+            print(f"sitl: {airframe.name} ({airframe.description}) | {speed} | sysid "
+                  f"{p.sysid} | physics udp 127.0.0.1:{p.port} | state {p.state_dir}")
+            for u in p.urls:
+                print(f"  {_how_to_connect(u)}")
+            print("  Ctrl-C stops both processes.", flush=True)
+            return
+        print(f"sitl: {len(pairs)} x {airframe.name} ({airframe.description}) | {speed} | "
+              f"system ids {pairs[0].sysid}..{pairs[-1].sysid}")
+        shown = set()
+        for p in pairs:
+            h = p.home
+            print(f"  vehicle {p.sysid}: instance {p.instance} | physics udp 127.0.0.1:{p.port} | "
+                  f"home {h.lat_deg:.7f},{h.lon_deg:.7f},{h.alt_amsl_m:g} | state {p.state_dir}")
+            for u in p.urls:
+                if u not in shown:
+                    shown.add(u)
+                    shared = sum(u in q.urls for q in pairs) > 1
+                    print(f"    {_how_to_connect(u)}" + ("  (all vehicles)" if shared else ""))
+        print("  Ctrl-C stops all vehicles.", flush=True)
 
     stopping = False
 
@@ -206,45 +356,45 @@ def main(argv=None) -> int:
         nonlocal stopping
         stopping = True
 
-    log.debug("simbridge: %s", shlex.join(sim_cmd))
-    log.debug("autopilot: %s", shlex.join(ap_cmd))
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     env = dict(os.environ)
-    # children ignore the terminal's Ctrl-C; the launcher stops them in order; if the launcher
-    # is killed (SIGKILL) they get SIGTERM from the kernel instead of living on as orphans
-    sim = subprocess.Popen(sim_cmd, env=env, start_new_session=True, preexec_fn=die_with_parent)
-    time.sleep(0.05)
-    # the banner waits for the autopilot's first physics frame (both processes up): it writes
-    # one byte to this pipe then
-    ready_r, ready_w = os.pipe()
-    ap = subprocess.Popen(ap_cmd + ["--ready-fd", str(ready_w)], env=env,
-                          start_new_session=True, pass_fds=(ready_w,),
-                          preexec_fn=die_with_parent)
-    os.close(ready_w)
     reason = ""
     code = 0
+    announced = False
     try:
+        for p in pairs:
+            p.start(env)
         while not stopping:
-            if sim.poll() is not None:
-                reason, code = f"simbridge exited with code {sim.returncode}", 1
+            for p in pairs:
+                why = p.check()
+                if why:
+                    code = 1
+                    if len(pairs) == 1:
+                        reason = why
+                    else:
+                        p.stop()
+                        flying = sum(not q.ended for q in pairs)
+                        log.error("%s: %s; stopped it, %d vehicle%s still running", p.name, why,
+                                  flying, "" if flying == 1 else "s")
+                        reason = "every vehicle has stopped" if not flying else ""
+            if reason:
                 break
-            if ap.poll() is not None:
-                reason, code = f"autopilot exited with code {ap.returncode}", 1
-                break
-            if ready_r is not None:
-                if select.select([ready_r], [], [], 0.05)[0]:
-                    if os.read(ready_r, 1):
-                        banner()
-                    os.close(ready_r)           # EOF without a byte: the exit shows next turn
-                    ready_r = None
+            waiting = [p.ready_r for p in pairs if p.ready_r is not None and not p.ended]
+            if waiting:
+                select.select(waiting, [], [], 0.05)    # the banner as soon as the last is up
+                for p in pairs:
+                    if not p.ended:
+                        p.poll_ready()
             else:
                 time.sleep(0.05)
+            if not announced and all(p.ready or p.ended for p in pairs) \
+                    and any(p.ready for p in pairs):
+                banner()
+                announced = True
     finally:
-        if ready_r is not None:
-            os.close(ready_r)
-        _stop(ap)
-        _stop(sim)
+        for p in pairs:
+            p.stop()
     if reason:
         log.error("%s; stopped", reason)
     return code

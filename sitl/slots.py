@@ -119,6 +119,34 @@ def claim_instance(first: int, last: int, start: int | None = None, ports: int =
     raise RuntimeError(f"no free sitl instance in {first}..{last} (all locked or ports busy)")
 
 
+def claim_instances(first: int, last: int, count: int, start: int | None = None,
+                    ports: int = BLOCK) -> list[Slot]:
+    """Lock `count` consecutive instances n..n+count-1 within first..last (for `sitl --count`),
+    each as `claim_instance` would; the first such block round robin from `start`. Raises
+    RuntimeError if there is none."""
+    n_range = last - first + 1 - (count - 1)
+    if count < 1 or n_range < 1:
+        raise ValueError(f"no block of {count} instances in {first}..{last}")
+    start = first if start is None else first + (start - first) % n_range
+    with _local:
+        for i in range(n_range):
+            n = first + (start - first + i) % n_range
+            held: list[Slot] = []
+            for m in range(n, n + count):
+                fd = _try_lock(m)
+                if fd is None:
+                    break
+                held.append(Slot(m, fd))
+                base = physics_port(m)
+                if not all(udp_port_free(q) for q in range(base, base + ports)):
+                    break
+            else:
+                return held
+            for sl in held:
+                sl.release()
+    raise RuntimeError(f"no {count} free consecutive sitl instances in {first}..{last}")
+
+
 # -- process hygiene ------------------------------------------------------------------------------
 def die_with_parent(sig: int = signal.SIGTERM) -> None:
     """preexec_fn: deliver `sig` to this child when the thread that forked it ends (Linux; a

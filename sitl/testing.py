@@ -26,7 +26,8 @@ from pathlib import Path
 
 from sitl.jsonlink import physics_port
 from sitl.ports import sysid_for
-from sitl.slots import Slot, claim_instance, die_with_parent, is_claimed, udp_port_free
+from sitl.slots import (Slot, claim_instance, claim_instances, die_with_parent, is_claimed,
+                        udp_port_free)
 
 REPO = Path(__file__).resolve().parents[1]
 FIRST_INSTANCE, LAST_INSTANCE = 11, 200           # 0..10 are left to people running `sitl` by hand
@@ -65,6 +66,16 @@ def claim() -> Slot:
         slot = claim_instance(FIRST_INSTANCE, LAST_INSTANCE, start=_next)
         _next = FIRST_INSTANCE + (slot.instance + 1 - FIRST_INSTANCE) % n_range
     return slot
+
+
+def claim_block(count: int) -> list[Slot]:
+    """Claim `count` consecutive instance slots in FIRST..LAST (a `sitl --count` launch)."""
+    global _next
+    n_range = LAST_INSTANCE - FIRST_INSTANCE + 1
+    with _lock:
+        slots = claim_instances(FIRST_INSTANCE, LAST_INSTANCE, count, start=_next)
+        _next = FIRST_INSTANCE + (slots[-1].instance + 1 - FIRST_INSTANCE) % n_range
+    return slots
 
 
 class SitlProcess:
@@ -190,4 +201,5 @@ class SitlProcess:
         self.stop()
 
 
-__all__ = ["REPO", "SitlProcess", "claim", "free_udp_port", "next_instance", "udp_port_free"]
+__all__ = ["REPO", "SitlProcess", "claim", "claim_block", "free_udp_port", "next_instance",
+           "udp_port_free"]

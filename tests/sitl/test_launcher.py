@@ -15,7 +15,8 @@ pytestmark = pytest.mark.sitl
 def test_help_documents_every_flag():
     out = subprocess.run([sys.executable, "-m", "sitl.launcher", "--help"], capture_output=True,
                          text=True, cwd=REPO).stdout
-    for flag in ("--airframe", "--speedup", "--mavlink", "--instance", "--home", "--state-dir"):
+    for flag in ("--airframe", "--speedup", "--mavlink", "--instance", "--home", "--state-dir",
+                 "--count", "--offset-line"):
         assert flag in out
     assert "udpout" in out and "tcpin" in out
 
@@ -24,6 +25,11 @@ def test_help_documents_every_flag():
                                       (["--speedup", "-1"], "speedup"),
                                       (["--mavlink", "serial:/dev/x"], "bad --mavlink"),
                                       (["--home", "91,0,0"], "home"),
+                                      (["--count", "0"], "--count must be"),
+                                      (["--count", "3", "--instance", "199"],
+                                       "--instance must be 0..198 with --count 3"),
+                                      (["--count", "2", "--offset-line", "90"],
+                                       "--offset-line must be BEARING,DIST"),
                                       (["--mavlink", "udpin:999.1.1.1:14550"],
                                        "--mavlink udpin:999.1.1.1:14550: unknown host "
                                        "'999.1.1.1'")])
