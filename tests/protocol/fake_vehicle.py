@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 import time
 
-from autopilot.types import Estimate, GpsSample, LandedState, Setpoint, SetpointKind
+from autopilot.types import AirspeedEstimate, Estimate, GpsSample, LandedState, Setpoint, SetpointKind
 from autopilot.vehicle_api import CommandResult, CopterMode, MavResult, SensorHealth, VehicleStatus
 from sitl.geo import DEFAULT_HOME, GeoOrigin
 
@@ -37,7 +37,12 @@ class FakeVehicle:
         h = self.yaw / 2.0
         est = Estimate(time_s=t, pos_ned_m=self.pos, vel_ned_m_s=(1.0, -2.0, 0.5),
                        q_ned_frd=(math.cos(h), 0.0, 0.0, math.sin(h)),
-                       omega_frd_rad_s=(0.01, 0.02, 0.03))
+                       omega_frd_rad_s=(0.01, 0.02, 0.03),
+                       # the airspeed stage's output (AOA_SSA): AoA atan2(1, 10), no sideslip
+                       airspeed=AirspeedEstimate(
+                           airspeed_m_s=math.hypot(10.0, 1.0), wind_ned_m_s=(0.0, 0.0, 0.0),
+                           air_vel_frd_m_s=(10.0, 0.0, 1.0), aoa_rad=math.atan2(1.0, 10.0),
+                           ssa_rad=0.0, from_sensor=False))
         gps = GpsSample(time_s=t, lat_deg=DEFAULT_HOME.lat_deg, lon_deg=DEFAULT_HOME.lon_deg,
                         alt_amsl_m=DEFAULT_HOME.alt_amsl_m, vel_ned_m_s=(1.0, -2.0, 0.5),
                         fix_type=3, satellites=12, eph_m=0.8, epv_m=1.2)

@@ -46,6 +46,8 @@ def test_builders_scale_and_pack():
     ss = T.sys_status(v.status(), IDENT)
     assert ss.onboard_control_sensors_enabled & M.MAV_SYS_STATUS_PREARM_CHECK
     assert not ss.onboard_control_sensors_health & M.MAV_SYS_STATUS_PREARM_CHECK
+    aoa = T.aoa_ssa(st, IDENT)                          # the airspeed stage's angles [deg]
+    assert abs(aoa.AOA - math.degrees(math.atan2(1.0, 10.0))) < 1e-4 and aoa.SSA == 0.0
     v.home = None
     assert T.home_position(v.status(), IDENT) is None
 
