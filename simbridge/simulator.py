@@ -32,6 +32,7 @@ from simbridge.sensors.gps import Gps
 from simbridge.sensors.imu import Imu
 from simbridge.sensors.mag import Mag
 from simbridge.sensors.noise import NormalStream
+from simbridge.sim_params import SimParams
 
 SETTLE_S = 1.0   # reset() lets the vehicle settle on its gear, then restarts the clock at 0
 
@@ -86,7 +87,9 @@ class Simulator:
         for sensor in (self.imu, self.baro, self.mag, self.gps):
             sensor.faults = self.faults
         self._rates: dict[float, _Substeps] = {}
+        self.sim_params = None
         self.reset()
+        self.sim_params = SimParams(self)    # run-time SIM_* parameters (applied on change)
 
     # -- state -------------------------------------------------------------------------------
     def reset(self) -> None:
@@ -106,8 +109,10 @@ class Simulator:
         self.imu.reset()
         for sensor in (self.baro, self.mag, self.gps, self.battery):
             sensor.reset()
-        self.wind_ned = self.wind.cfg.steady_ned_m_s
+        self.wind_ned = self.wind.steady
         self.faults.clear()
+        if self.sim_params is not None:
+            self.sim_params.reapply()
 
     def set_state(self, pos_ned=None, vel_ned=None, quat=None, omega_frd=None,
                   rotor_speeds=None, servo_angles=None, surface_angles=None,

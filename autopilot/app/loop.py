@@ -47,6 +47,7 @@ from autopilot.control.phase import PHASES
 from autopilot.vehicle_api import VehicleCapabilities, arm_joint_count
 from autopilot.types import (ActuatorCommand, AllocatorStatus, MotorState, SensorFrame, Setpoint,
                              SetpointKind)
+from sitl import sim_params
 from sitl.airframe import Airframe
 from sitl.geo import GeoOrigin
 from sitl.geometry import euler_to_quat
@@ -118,6 +119,7 @@ class Autopilot:
         self.opts = opts
         self.origin = origin
         storage = opts.state_dir / "params.parm" if opts.state_dir else None
+        self._link: PhysicsLink | None = None      # set by run()
         self.params = ParamStore(load_schema(), airframe.parameters, storage)
         self.params.set("SYSID_THISMAV", opts.sysid, persist=False)
         self.estimator = make_estimator(self.params, origin)
@@ -190,7 +192,16 @@ class Autopilot:
         stages = (self.estimator, self.controller, self.phase, self.monitor, self.allocator)
         return stages if self.airspeed is None else stages + (self.airspeed,)
 
+    def _push_sim_params(self, names) -> None:
+        """Send SIM_* values to the physics (docs/sim_params.md): all of them when the link
+        starts, one when a ground station changes it. Applied there before the next frame."""
+        if self._link is not None:
+            self._link.send_control({"sim_params": {n: self.params[n] for n in sorted(names)}})
+
     def _param_changed(self, name: str, value: float) -> None:
+        if name in sim_params.names():
+            self._push_sim_params((name,))
+            return
         if name == "AHRS_EKF_TYPE" and not self.commander.armed:
             self.estimator = make_estimator(self.params, self.origin)
             if self.opts.profile_out:
@@ -310,6 +321,7 @@ class Autopilot:
                            pwm16=bool(self.params["SIM_PWM16"]),
                            **({"spin_s": 0.0} if speed > 0 else {}))   # paced: never poll
         self.commander.physics_control = link.send_control
+        self._link = link
         pc = time.perf_counter
         prof = self.prof
         self._loop_t0 = pc()
@@ -343,6 +355,7 @@ class Autopilot:
                 prof["parse"] += tc - tb
                 if self.frames == 0:
                     self._log_event(f"{frame.time_s:10.3f} first physics frame")
+                    self._push_sim_params(sim_params.names())
                     if self.opts.on_ready is not None:
                         self.opts.on_ready()
                 self.out = self.step(frame)

@@ -48,6 +48,7 @@ class PhysicsLink:
         self.resends = 0
         self.last_raw = b""            # the datagram of the last accepted state (sensor log)
         self.last_fault_ack: dict | None = None    # newest {"fault_ack": ..., ["error": ...]}
+        self.last_sim_params_ack: dict | None = None   # newest {"sim_params_ack": ..., ...}
         self.control_sent = 0
         self.control_errors = 0
 
@@ -103,8 +104,11 @@ class PhysicsLink:
             except (PacketError, ValueError):
                 self.refused += 1
                 continue
-            if "fault_ack" in state:       # answer to send_control, not a state line
+            if "fault_ack" in state:       # answers to send_control, not state lines
                 self.last_fault_ack = state
+                continue
+            if "sim_params_ack" in state:
+                self.last_sim_params_ack = state
                 continue
             fc = state.get("frame_count")
             if fc is not None and fc != self.frame_count:

@@ -49,6 +49,27 @@ class Wind:
             raise ValueError("a gust's duration must be > 0")
         self._dt = -1.0
         self._a = self._b = 0.0
+        # what update() uses: the config's, or the run-time SIM_WIND_* (simbridge.sim_params)
+        self.steady, self.sigma, self.tau = (cfg.steady_ned_m_s, cfg.turbulence_sigma_m_s,
+                                             cfg.turbulence_time_s)
+        self.target = self.steady        # the steady wind `steady` moves to (set_runtime)
+        self.change_tc = 0.0             # ... with this first-order time constant [s]
+
+    def set_runtime(self, steady_ned_m_s, sigma_m_s: float, change_tc_s: float = 0.0,
+                    snap: bool = False) -> None:
+        """New steady wind and turbulence sigma (applied on change; the turbulence state and its
+        correlation time carry on). The steady wind moves to the new value as a first-order lag
+        of time constant `change_tc_s` (ArduPilot's SIM_WIND_TC), s += (1 - exp(-dt/tc))
+        (target - s) per frame, or at once when `snap` or tc is 0."""
+        if sigma_m_s < 0 or change_tc_s < 0:
+            raise ValueError("turbulence sigma and the change time constant must be >= 0")
+        self.target = tuple(float(x) for x in steady_ned_m_s)
+        self.change_tc = float(change_tc_s)
+        if snap or self.change_tc == 0.0:
+            self.steady = self.target
+        if float(sigma_m_s) != self.sigma:
+            self.sigma = float(sigma_m_s)
+            self._dt = -1.0              # recompute the discrete coefficients
 
     def reset(self) -> None:
         self.gust = [0.0, 0.0, 0.0]
@@ -56,8 +77,15 @@ class Wind:
 
     def update(self, dt: float) -> tuple[float, float, float]:
         """Advance the turbulence by dt and return the wind NED [m/s]."""
-        sigma = self.cfg.turbulence_sigma_m_s
-        s = self.cfg.steady_ned_m_s
+        sigma = self.sigma
+        s = self.steady
+        if s != self.target:             # a run-time change taking effect (set_runtime)
+            k = 1.0 - math.exp(-dt / self.change_tc)
+            tg = self.target
+            s = (s[0] + k * (tg[0] - s[0]), s[1] + k * (tg[1] - s[1]), s[2] + k * (tg[2] - s[2]))
+            if max(abs(tg[0] - s[0]), abs(tg[1] - s[1]), abs(tg[2] - s[2])) < 1e-6:
+                s = tg
+            self.steady = s
         if self.cfg.gusts:
             t = self.time_s + 0.5 * dt
             self.time_s += dt
@@ -71,7 +99,7 @@ class Wind:
             return s
         if dt != self._dt:
             self._dt = dt
-            self._a = math.exp(-dt / self.cfg.turbulence_time_s)
+            self._a = math.exp(-dt / self.tau)
             self._b = sigma * math.sqrt(1.0 - self._a * self._a)
         a, b, n, g = self._a, self._b, self._normal, self.gust
         g[0] = a * g[0] + b * n()

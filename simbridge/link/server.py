@@ -15,9 +15,11 @@ restarted on a new socket (a reboot re-executes the process) and becomes the pee
 Control datagrams (docs/faults.md) share the port: a datagram whose first byte is '{' (servo
 packets start with a binary magic) is a JSON object `{"fault": SPEC}`; SPEC is applied to
 `sim.faults` at the current sim time and answered `{"fault_ack": STATE}` (plus `"error"` and the
-unchanged state when SPEC is invalid). A control datagram never steps, never advances the clock
-and leaves the frame state (last frame, cached reply, silence timer) alone; undecodable ones are
-counted in `control_stats` and dropped without an answer.
+unchanged state when SPEC is invalid); `{"sim_params": {NAME: value}}` sets run-time SIM_*
+parameters (simbridge.sim_params, docs/sim_params.md) and is answered `{"sim_params_ack": VALUES,
+"changed": [names]}` (plus `"error"` when rejected whole). A control datagram never steps, never
+advances the clock and leaves the frame state (last frame, cached reply, silence timer) alone;
+undecodable ones are counted in `control_stats` and dropped without an answer.
 
 Waiting: a blocking recv costs ~75 us of wake-up latency, so after each reply the socket is polled
 non-blocking for `spin_s` before falling back to a blocking select with a timeout (which is also
@@ -35,6 +37,7 @@ import time
 import orjson
 
 from simbridge.faults import FaultError
+from sitl.sim_params import SimParamError
 from sitl.jsonlink import PacketError, encode_state, unpack_servo
 from sitl.spin import AdaptiveSpin
 
@@ -138,8 +141,8 @@ class PhysicsServer:
         """A JSON control datagram: never steps, never touches the frame state."""
         try:
             obj = orjson.loads(data)
-            if not isinstance(obj, dict) or "fault" not in obj:
-                raise ValueError('expected {"fault": {...}}')
+            if not isinstance(obj, dict) or not ("fault" in obj or "sim_params" in obj):
+                raise ValueError('expected {"fault": {...}} or {"sim_params": {...}}')
         except ValueError as exc:           # orjson.JSONDecodeError is a ValueError
             n = self.control_stats["malformed"] = self.control_stats["malformed"] + 1
             now = time.monotonic()
@@ -147,6 +150,8 @@ class PhysicsServer:
                 self._malformed_logged = now
                 self.log(f"ignoring malformed control datagram ({exc}); {n} so far")
             return None
+        if "sim_params" in obj:
+            return self._sim_params(obj["sim_params"])
         faults = getattr(self.sim, "faults", None)
         reply: dict = {}
         if faults is None:
@@ -168,6 +173,29 @@ class PhysicsServer:
             state = faults.to_dict()
             state["time_s"] = self.sim.time_s
             reply["fault_ack"] = state
+        return b"\n" + orjson.dumps(reply) + b"\n"
+
+    def _sim_params(self, updates) -> bytes:
+        sp = getattr(self.sim, "sim_params", None)
+        reply: dict = {}
+        if sp is None:
+            self.control_stats["rejected"] += 1
+            return b"\n" + orjson.dumps({"sim_params_ack": {},
+                                         "error": "this simulator has no SIM_ parameters"}) + b"\n"
+        try:
+            changed = sp.apply(updates)
+            self.control_stats["applied"] += 1
+            reply["changed"] = sorted(changed)
+            if changed:
+                self.log(f"SIM_ parameters at t={self.sim.time_s:.3f} s: "
+                         + ", ".join(f"{k}={v:g}" for k, v in sorted(changed.items())))
+        except SimParamError as exc:
+            self.control_stats["rejected"] += 1
+            reply["error"] = str(exc)
+        except Exception as exc:                # a bug must not stop the physics
+            self.control_stats["rejected"] += 1
+            reply["error"] = f"internal error: {exc!r}"[:200]
+        reply["sim_params_ack"] = sp.to_dict()
         return b"\n" + orjson.dumps(reply) + b"\n"
 
     def _foreign(self, addr, now: float) -> None:

@@ -1,7 +1,9 @@
 """Barometer: ISA pressure at the (noisy) altitude AMSL, at baro_rate_hz.
 
 Fault (simbridge.faults): the altitude error offset_m + drift_m_per_s (t - since_s) is added to the
-noisy altitude before the pressure is computed (temperature unaffected).
+noisy altitude before the pressure is computed (temperature unaffected); so are the run-time
+SIM_BARO_GLITCH and SIM_BARO_DRIFT error (simbridge.sim_params); disabled: no samples (the draw is
+still taken).
 """
 from __future__ import annotations
 
@@ -15,6 +17,13 @@ class Baro:
         self.noise_m = sensors.get("baro_noise_m", 0.0)
         self.schedule = RateSchedule(sensors.get("baro_rate_hz", 50.0))
         self.faults = None            # simbridge.faults.FaultState (set by the Simulator)
+        # run-time SIM_BARO_* (simbridge.sim_params, set on change)
+        self.enabled = True
+        self.sim_active = False
+        self.sim_err0_m = 0.0         # drift accumulated up to sim_since_s
+        self.sim_since_s = 0.0
+        self.sim_drift_m_s = 0.0
+        self.sim_glitch_m = 0.0
 
     def reset(self) -> None:
         self.schedule.reset()
@@ -23,6 +32,10 @@ class Baro:
         if not self.schedule.due(t):
             return None
         alt = alt_amsl_m + self.noise_m * self._n()
+        if not self.enabled:
+            return None
+        if self.sim_active:
+            alt += self.sim_glitch_m + self.sim_err0_m + self.sim_drift_m_s * (t - self.sim_since_s)
         f = self.faults.baro if self.faults is not None else None
         if f is not None:
             alt += f.error_m(t)

@@ -1,7 +1,9 @@
 """Magnetometer: field in body axes R^T B_ned plus white noise [gauss], at mag_rate_hz.
 
 Fault (simbridge.faults): disturbance_gauss added in body axes (frame "body") or to the NED field
-before the rotation (frame "earth").
+before the rotation (frame "earth"). Run-time SIM_MAG1_OFS_* (simbridge.sim_params): subtracted in
+body axes, as ArduPilot's SITL compass (so COMPASS_OFS = SIM_MAG1_OFS corrects it); SIM_MAG1_FAIL:
+no samples (the draws are still taken).
 """
 from __future__ import annotations
 
@@ -15,6 +17,9 @@ class Mag:
         self.noise = sensors.get("mag_noise_gauss", 0.0)
         self.schedule = RateSchedule(sensors.get("mag_rate_hz", 100.0))
         self.faults = None            # simbridge.faults.FaultState (set by the Simulator)
+        self.enabled = True           # run-time SIM_MAG1_FAIL / SIM_MAG1_OFS_* (sim_params)
+        self.sim_active = False
+        self.sim_offset = (0.0, 0.0, 0.0)     # gauss, body FRD
 
     def reset(self) -> None:
         self.schedule.reset()
@@ -37,4 +42,9 @@ class Mag:
             out[0] += dx
             out[1] += dy
             out[2] += dz
-        return out
+        if self.sim_active:            # SIM_MAG1_OFS_*: subtracted, as ArduPilot's SITL compass
+            dx, dy, dz = self.sim_offset
+            out[0] -= dx
+            out[1] -= dy
+            out[2] -= dz
+        return out if self.enabled else None
