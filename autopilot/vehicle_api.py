@@ -145,6 +145,8 @@ class VehicleStatus:
     # airframes with an arm: () -> ArmTelemetry, evaluated when arm telemetry is built
     arm: Callable[[], ArmTelemetry] | None = None
     extra: dict = field(default_factory=dict)
+    # the simulator's truth of the last frame (a SensorFrame; SIMSTATE / SIM_STATE), None before
+    truth: object | None = None
 
 
 class VehicleApi(Protocol):

@@ -774,7 +774,7 @@ class Commander:
             setpoint=self._last_sp if self.armed else None,
             attitude_target=self.attitude_target if self.armed else None,
             arm=self.arm_telemetry if self.arm_targets is not None else None,
-            extra={"span_v": span, "ekf": self.estimator_report()})
+            extra={"span_v": span, "ekf": self.estimator_report()}, truth=fs)
 
     # ------------------------------------------------------------------ per step
     def update(self, frame: SensorFrame, est: Estimate, est_health: dict[str, bool],

@@ -411,6 +411,43 @@ def statustext_chunks(severity: int, text: str, msg_id: int) -> list:
     return [M.MAVLink_statustext_message(sev, c, msg_id, i) for i, c in enumerate(chunks)]
 
 
+def _truth(status):
+    """(frame, roll, pitch, yaw, lat, lon, alt AMSL) of the simulator's truth, or None."""
+    f = status.truth
+    if f is None:
+        return None
+    r, p, yw = quat_to_euler(f.q_ned_frd)
+    lat, lon, alt = ned_to_geodetic(status.origin, *f.pos_ned_m)
+    return f, r, p, yw, lat, lon, alt
+
+
+def simstate(status, ident: Identity):
+    """ArduPilot's SIMSTATE: the simulator's true attitude, specific force and body rates (FRD)
+    and position, as ArduPilot's SITL streams it (SIM::simstate_send)."""
+    t = _truth(status)
+    if t is None:
+        return None
+    f, r, p, yw, lat, lon, _ = t
+    a, g = f.accel_true_frd_m_s2, f.gyro_true_frd_rad_s
+    return M.MAVLink_simstate_message(_f(r), _f(p), _f(yw), _f(a[0]), _f(a[1]), _f(a[2]),
+                                      _f(g[0]), _f(g[1]), _f(g[2]), _lat_e7(lat), _lon_e7(lon))
+
+
+def sim_state(status, ident: Identity):
+    """SIM_STATE (common): the simulator's truth with quaternion, altitude and NED velocity.
+    lat/lon in degrees as the message defines them (ArduPilot's SITL puts degE7 in the float
+    fields), lat_int/lon_int in degE7; std_dev_* 0 (truth)."""
+    t = _truth(status)
+    if t is None:
+        return None
+    f, r, p, yw, lat, lon, alt = t
+    q, a, g, v = f.q_ned_frd, f.accel_true_frd_m_s2, f.gyro_true_frd_rad_s, f.vel_ned_m_s
+    return M.MAVLink_sim_state_message(
+        _f(q[0]), _f(q[1]), _f(q[2]), _f(q[3]), _f(r), _f(p), _f(yw), _f(a[0]), _f(a[1]),
+        _f(a[2]), _f(g[0]), _f(g[1]), _f(g[2]), _f(lat), _f(lon), _f(alt), 0.0, 0.0,
+        _f(v[0]), _f(v[1]), _f(v[2]), _lat_e7(lat), _lon_e7(lon))
+
+
 # id -> builder: everything the streams can send and REQUEST_MESSAGE can ask for.
 def _ekf(status) -> dict:
     return status.extra.get("ekf") or {"flags": 1024}
@@ -471,4 +508,6 @@ BUILDERS = {
     M.MAVLINK_MSG_ID_CURRENT_MODE: current_mode,
     M.MAVLINK_MSG_ID_EKF_STATUS_REPORT: ekf_status_report,
     M.MAVLINK_MSG_ID_ESTIMATOR_STATUS: estimator_status,
+    M.MAVLINK_MSG_ID_SIMSTATE: simstate,
+    M.MAVLINK_MSG_ID_SIM_STATE: sim_state,
 }

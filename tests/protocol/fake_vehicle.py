@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 import time
 
-from autopilot.types import AirspeedEstimate, Estimate, GpsSample, LandedState, Setpoint, SetpointKind
+from autopilot.types import AirspeedEstimate, Estimate, GpsSample, LandedState, SensorFrame, Setpoint, SetpointKind
 from autopilot.vehicle_api import CommandResult, CopterMode, MavResult, SensorHealth, VehicleStatus
 from sitl.geo import DEFAULT_HOME, GeoOrigin
 
@@ -46,8 +46,14 @@ class FakeVehicle:
         gps = GpsSample(time_s=t, lat_deg=DEFAULT_HOME.lat_deg, lon_deg=DEFAULT_HOME.lon_deg,
                         alt_amsl_m=DEFAULT_HOME.alt_amsl_m, vel_ned_m_s=(1.0, -2.0, 0.5),
                         fix_type=3, satellites=12, eph_m=0.8, epv_m=1.2)
+        # the simulator's truth (SIMSTATE / SIM_STATE): the estimate's pose, 1 m/s more north
+        truth = SensorFrame(time_s=t, frame_count=int(t * 250),
+                            gyro_true_frd_rad_s=(0.01, 0.02, 0.03),
+                            accel_true_frd_m_s2=(0.1, -0.2, -9.8), pos_ned_m=self.pos,
+                            vel_ned_m_s=(2.0, -2.0, 0.5), q_ned_frd=est.q_ned_frd,
+                            gyro_frd_rad_s=(0.0, 0.0, 0.0), accel_frd_m_s2=(0.0, 0.0, -9.8))
         return VehicleStatus(
-            time_s=t, armed=self.armed, custom_mode=self.mode,
+            time_s=t, armed=self.armed, custom_mode=self.mode, truth=truth,
             guided_active=self.mode == CopterMode.GUIDED,
             landed_state=LandedState.IN_AIR if self.armed else LandedState.ON_GROUND,
             system_status=4 if self.armed else 3, estimate=est, origin=DEFAULT_HOME,

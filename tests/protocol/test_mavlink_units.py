@@ -46,6 +46,12 @@ def test_builders_scale_and_pack():
     ss = T.sys_status(v.status(), IDENT)
     assert ss.onboard_control_sensors_enabled & M.MAV_SYS_STATUS_PREARM_CHECK
     assert not ss.onboard_control_sensors_health & M.MAV_SYS_STATUS_PREARM_CHECK
+    ss, sm = T.simstate(st, IDENT), T.sim_state(st, IDENT)     # the simulator's truth
+    assert abs(ss.yaw + math.pi / 2) < 1e-6 and ss.zacc == -9.8 and ss.xgyro == 0.01
+    assert ss.lat == gp.lat and ss.lng == gp.lon and (sm.lat_int, sm.lon_int) == (gp.lat, gp.lon)
+    assert abs(sm.lat - gp.lat * 1e-7) < 1e-6 and abs(sm.alt - gp.alt / 1000.0) < 1e-3
+    assert (sm.vn, sm.ve, sm.vd) == (2.0, -2.0, 0.5)
+    assert abs(sm.q1 - math.cos(3 * math.pi / 4)) < 1e-6
     aoa = T.aoa_ssa(st, IDENT)                          # the airspeed stage's angles [deg]
     assert abs(aoa.AOA - math.degrees(math.atan2(1.0, 10.0))) < 1e-4 and aoa.SSA == 0.0
     v.home = None
