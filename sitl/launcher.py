@@ -18,6 +18,7 @@ by id and the others fly on; sitl then exits non-zero when stopped (or when none
 from __future__ import annotations
 
 import argparse
+import ipaddress
 import logging
 import math
 import os
@@ -111,6 +112,32 @@ def _how_to_connect(url: str) -> str:
     if kind == "tcpin":
         return f"{url}  <- connect with tcp:{host}:{port} (QGroundControl TCP link, MAVProxy --master tcp:{host}:{port})"
     return url
+
+
+def unsigned_listen_warning(url: str, state_dir) -> str | None:
+    """One line when `url` listens (udpin/tcpin) on a non-loopback address (0.0.0.0: every
+    interface) and its link has no signing key stored: anyone who reaches the port can command
+    the vehicle (arm, disarm, parameters, missions). None otherwise."""
+    from autopilot.mavlink.signing import SigningStore
+    kind, _, rest = url.partition(":")
+    host, _, _port = rest.rpartition(":")
+    if kind not in ("udpin", "tcpin"):
+        return None
+    try:
+        if ipaddress.ip_address(socket.gethostbyname(host)).is_loopback:
+            return None
+    except (OSError, ValueError):
+        pass
+    if SigningStore(state_dir).get(url) is not None:
+        return None
+    where = "every interface" if host in ("0.0.0.0", "::", "") else host
+    return (f"WARNING: {url} listens on {where} without signing: anyone who can reach it can "
+            f"command the vehicle (enable signing: docs/reliability.md)")
+
+
+def _warnings(pair) -> list[str]:
+    """The banner's unsigned-listen warnings of one vehicle (its links, its state dir's keys)."""
+    return [w for w in (unsigned_listen_warning(u, pair.state_dir) for u in pair.urls) if w]
 
 
 def _validate_url(url: str) -> None:
@@ -326,6 +353,9 @@ def main(argv=None) -> int:
         return 2
 
     speed = "as fast as possible" if args.speedup == 0 else f"{args.speedup:g}x real time"
+    # judged before the children start (the keys they will load): the look-ups (and the import
+    # of the signing store, which flushes stdout) must neither delay nor split the banner
+    warns = {p.k: _warnings(p) for p in pairs}
 
     def banner():
         if len(pairs) == 1:
@@ -334,6 +364,8 @@ def main(argv=None) -> int:
                   f"{p.sysid} | physics udp 127.0.0.1:{p.port} | state {p.state_dir}")
             for u in p.urls:
                 print(f"  {_how_to_connect(u)}")
+            for w in warns[p.k]:
+                print(f"  {w}")
             print("  Ctrl-C stops both processes.", flush=True)
             return
         print(f"sitl: {len(pairs)} x {airframe.name} ({airframe.description}) | {speed} | "
@@ -348,6 +380,8 @@ def main(argv=None) -> int:
                     shown.add(u)
                     shared = sum(u in q.urls for q in pairs) > 1
                     print(f"    {_how_to_connect(u)}" + ("  (all vehicles)" if shared else ""))
+            for w in warns[p.k]:
+                print(f"    {w}")
         print("  Ctrl-C stops all vehicles.", flush=True)
 
     stopping = False

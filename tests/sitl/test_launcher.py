@@ -175,3 +175,42 @@ def test_a_second_sitl_on_taken_ports_says_what_to_do(tmp_path):
             assert p.wait(15) == 0
     finally:
         hold.close()
+
+
+def test_banner_warns_of_unsigned_listeners_after_each_vehicles_links(tmp_path):
+    """Issue #15 item 5: a listening link bound to every interface without signing gets one
+    warning line in the banner, after the URL lines of the vehicle it belongs to (`--count 2`:
+    vehicle k listens on the port + 10 k); a loopback listener gets none."""
+    from sitl.testing import claim_block, free_udp_port
+    slots = claim_block(2)
+    try:
+        base = slots[0].instance
+        wide, lo = slots[0].gcs_port(0), slots[0].gcs_port(1)
+        s = Sitl(tmp_path, instance=base, speedup=0, links=[free_udp_port()],
+                 mavlink_urls=[f"udpin:0.0.0.0:{wide}", f"udpin:127.0.0.1:{lo}"],
+                 extra=["--count", "2"])
+        try:
+            s.wait_ready(timeout=90, text="Ctrl-C stops")
+            lines = s.output().splitlines()
+        finally:
+            assert s.stop() == 0
+    finally:
+        for slot in slots:
+            slot.release()
+    start = next(i for i, ln in enumerate(lines) if ln.startswith("sitl: 2 x os4"))
+    end = next(i for i, ln in enumerate(lines) if "Ctrl-C stops all vehicles" in ln)
+    blocks, cur = [], None
+    for ln in lines[start + 1:end]:
+        if ln.startswith("  vehicle "):
+            cur = []
+            blocks.append(cur)
+        elif cur is not None and ln.startswith("    "):
+            cur.append(ln.strip())
+    assert len(blocks) == 2, lines[start:end + 1]
+    for k, block in enumerate(blocks):
+        warns = [ln for ln in block if ln.startswith("WARNING:")]
+        assert len(warns) == 1, block
+        assert warns[0].startswith(f"WARNING: udpin:0.0.0.0:{wide + 10 * k} listens on every "
+                                   "interface without signing"), block
+        assert block.index(warns[0]) == len(block) - 1, block          # after the URL lines
+        assert any(ln.startswith(f"udpin:127.0.0.1:{lo + 10 * k}") for ln in block), block
