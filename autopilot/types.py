@@ -71,6 +71,10 @@ class SensorFrame:
     joint_angle_rad: tuple[float, ...] = ()
     joint_rate_rad_s: tuple[float, ...] = ()
     joint_torque_nm: tuple[float, ...] = ()
+    # control surfaces' measured deflections [rad], JSON key "surfaces" (ascending output channel,
+    # sitl.components.surfaces.control_surfaces; positive: trailing edge toward the panel's
+    # normal, more lift); () on airframes without control surfaces
+    surface_angle_rad: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)

@@ -19,6 +19,10 @@ Our extra keys (ArduPilot ignores unknown ones):
                        beta_1..4), unwrapped; airframes with hinges only
     joints             {angle: [rad], rate: [rad/s], torque: [N m applied]} per arm joint (link
                        order, seed 001's r); airframes with an arm only
+    surfaces           [rad] measured control-surface deflections, ascending output channel
+                       (positive: trailing edge toward the panel's normal); airframes with
+                       control surfaces only
+    airspeed           [m/s] the pitot's airspeed (ArduPilot key; sensors.airspeed the sample)
     sensors            {imu: {gyro, accel}, baro: {pressure_pa, temperature_c, alt_m},
                         mag: [gauss x3], gps: {...}}; baro/mag/gps only when a new sample exists
     wind               [NED m/s at the vehicle], on_ground (bool)

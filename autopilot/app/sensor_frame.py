@@ -50,6 +50,10 @@ def parse_state(d: dict, frame_count: int) -> SensorFrame:
                        for k in ("angle", "rate", "torque"))
     except (AttributeError, TypeError, ValueError) as exc:
         raise StateLineError(f"bad joints field: {exc!r}") from exc
+    try:
+        surfaces = tuple(float(v) for v in (d.get("surfaces") or ()))
+    except (TypeError, ValueError) as exc:
+        raise StateLineError(f"bad surfaces field: {exc!r}") from exc
     return SensorFrame(
         time_s=t, frame_count=frame_count, gyro_true_frd_rad_s=gyro_t, accel_true_frd_m_s2=acc_t,
         pos_ned_m=pos, vel_ned_m_s=vel, q_ned_frd=q, gyro_frd_rad_s=gyro, accel_frd_m_s2=acc,
@@ -61,7 +65,8 @@ def parse_state(d: dict, frame_count: int) -> SensorFrame:
         battery_current_a=float(bat.get("current", 0.0)),
         rotor_speed_rad_s=tuple(d.get("rpm") or ()), on_ground=bool(d.get("on_ground", False)),
         servo_angle_rad=tuple(float(v) for v in (d.get("servos") or ())), airspeed=airspeed,
-        joint_angle_rad=joints[0], joint_rate_rad_s=joints[1], joint_torque_nm=joints[2])
+        joint_angle_rad=joints[0], joint_rate_rad_s=joints[1], joint_torque_nm=joints[2],
+        surface_angle_rad=surfaces)
 
 
 def _airspeed(sensor, scalar) -> AirspeedSample | None:
