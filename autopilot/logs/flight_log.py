@@ -28,7 +28,8 @@ from autopilot.logs.writer import SafeWriter
 import numpy as np
 
 FORMAT_NAME = "pysitl-flight-log"
-FORMAT_VERSION = 3          # 2: servo_angle, servo_cmd, rotor_speed_meas appended; 3: joint_angle
+FORMAT_VERSION = 4          # 2: servo_angle, servo_cmd, rotor_speed_meas appended; 3: joint_angle;
+                            # 4: airspeed, airspeed_from_sensor, battery_*, surface_angle
 MAX_CHANNELS = 16
 FLUSH_EVERY_S = 1.0
 SIGMA_RECHECK = 250       # frames between report() calls when it has no sigma
@@ -92,6 +93,21 @@ FIELDS = (
     # version 3 (appended)
     ("joint_angle", "f4", MAX_CHANNELS, "rad", "", _CH,
      "measured arm joint angles in joint order (SensorFrame.joint_angle_rad; NaN padded)"),
+    # version 4 (appended)
+    ("airspeed", "f4", 1, "m/s", "", (),
+     "the airspeed stage's estimate (Estimate.airspeed: the pitot when used and healthy, else "
+     "|v - wind|, as VFR_HUD); NaN on airframes without the stage (no wings, no pitot)"),
+    ("airspeed_from_sensor", "?", 1, "", "", (),
+     "the pitot gave that airspeed this step (Estimate.airspeed.from_sensor; False: synthetic)"),
+    ("battery_voltage", "f4", 1, "V", "", (),
+     "battery terminal voltage (SensorFrame.battery_voltage_v)"),
+    ("battery_current", "f4", 1, "A", "", (),
+     "battery current, motors and avionics (SensorFrame.battery_current_a)"),
+    ("battery_power", "f4", 1, "W", "", (),
+     "electrical power drawn, battery_voltage x battery_current (the energy integrand)"),
+    ("surface_angle", "f4", MAX_CHANNELS, "rad", "", _CH,
+     "measured control-surface deflections, ascending output channel "
+     "(SensorFrame.surface_angle_rad; NaN padded)"),
 )
 
 _STRUCT_CODE = {"f8": "d", "f4": "f", "i4": "i", "u1": "B", "?": "?"}
@@ -183,6 +199,7 @@ def _sigma_tuple(rep) -> tuple:
 
 
 _NO_STATUS = (False, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
+_NO_AIRSPEED = (math.nan, False)       # no airspeed stage (Estimate.airspeed None)
 
 
 class FlightLog(SafeWriter):
@@ -254,6 +271,9 @@ class FlightLog(SafeWriter):
             sc = out.servo_angle_rad
             rm = frame.rotor_speed_rad_s
             ja = frame.joint_angle_rad
+            sf = frame.surface_angle_rad
+            a = est.airspeed
+            bv, bi = frame.battery_voltage_v, frame.battery_current_a
             self._pack(
                 self._raw, self._n * RECORD_SIZE,
                 frame.time_s, now, frame.frame_count,
@@ -270,7 +290,9 @@ class FlightLog(SafeWriter):
                 *((status.saturated, *status.wrench_achieved) if status is not None
                   else _NO_STATUS), mode, armed,
                 *(sa[:MAX_CHANNELS] + _PAD[len(sa):]), *(sc[:MAX_CHANNELS] + _PAD[len(sc):]),
-                *(rm[:MAX_CHANNELS] + _PAD[len(rm):]), *(ja[:MAX_CHANNELS] + _PAD[len(ja):]))
+                *(rm[:MAX_CHANNELS] + _PAD[len(rm):]), *(ja[:MAX_CHANNELS] + _PAD[len(ja):]),
+                *((a.airspeed_m_s, a.from_sensor) if a is not None else _NO_AIRSPEED),
+                bv, bi, bv * bi, *(sf[:MAX_CHANNELS] + _PAD[len(sf):]))
         except Exception as exc:
             if not self.warnings or "bad record" not in self.warnings[-1]:
                 self._warn(f"flight log: bad record skipped: {exc!r}")

@@ -213,3 +213,133 @@ def test_sensor_log_one_line_per_state(tmp_path):
     s.line(b"{\"c\": 3}")
     s.close()
     assert (tmp_path / "s.jsonl").read_bytes() == b'{"a": 1}\n{"b": 2}\n{"c": 3}\n'
+
+
+def test_version_4_airspeed_power_and_surfaces_round_trip(tmp_path):
+    """Version 4's fields: the airspeed stage's estimate (Estimate.airspeed: the pitot when used
+    and healthy, else |v - wind|) and whether the pitot gave it, NaN / False without the stage;
+    the battery's voltage, current and their product; the measured control-surface deflections
+    (NaN padded past the airframe's count, 16 at most)."""
+    from dataclasses import replace
+
+    from autopilot.estimation.airspeed import AirspeedStage
+    from autopilot.types import AirspeedSample
+    p = tmp_path / "v4.flight"
+    log = FlightLog(p, capacity=3)
+    base = _objs(0)
+    stage = AirspeedStage({"ARSPD_USE": 1, "ARSPD_WIND_TAU": 5.0})
+    samples = {2: AirspeedSample(1.5, 1.2, 15.0, healthy=False),
+               5: AirspeedSample(13.75, 94.8, 15.0, healthy=True)}
+    for i in range(8):
+        fr, est, sp, w, out, st = _objs(i)
+        fr = replace(fr, airspeed=samples.get(i), battery_voltage_v=16.5 - 0.01 * i,
+                     battery_current_a=5.0 + i, surface_angle_rad=(0.1 * i, -0.1 * i, 0.02, -0.3))
+        if i >= 2:                                    # frames 0, 1: no airspeed stage
+            est = stage.update(replace(est, q_ned_frd=(1.0, 0.0, 0.0, 0.0)), fr)
+        log.frame(fr, est, sp, w, out, st)
+    fr = replace(base[0], surface_angle_rad=tuple(range(20)))
+    log.frame(fr, *base[1:])                          # > 16 surfaces: truncated
+    log.close()
+    h, r = read_flight_log(p)
+    assert h["version"] == 4
+    units = {f["name"]: f["unit"] for f in h["fields"]}
+    assert h["record_size"] == 977
+    assert [units[k] for k in ("airspeed", "battery_voltage", "battery_current", "battery_power",
+                               "surface_angle")] == ["m/s", "V", "A", "W", "rad"]
+    assert np.isnan(r["airspeed"][:2]).all() and not r["airspeed_from_sensor"][:2].any()
+    synthetic = math.hypot(0.4, 0.1, -0.2)            # unhealthy pitot: |v - w|, no wind learnt
+    assert r["airspeed"][2:5] == pytest.approx([synthetic] * 3, rel=1e-6)
+    assert not r["airspeed_from_sensor"][2:5].any()
+    assert r["airspeed"][5:8].tolist() == [13.75] * 3 and r["airspeed_from_sensor"][5:8].all()
+    assert np.isnan(r["airspeed"][8]) and not r["airspeed_from_sensor"][8]
+    assert r["battery_voltage"][3] == pytest.approx(16.47)
+    assert r["battery_current"][3] == 8.0
+    assert r["battery_power"][3] == pytest.approx(16.47 * 8.0, rel=1e-6)
+    assert r["battery_power"][8] == 0.0                 # the frame's defaults: 0 V, 0 A
+    assert r["surface_angle"][4][:4] == pytest.approx([0.4, -0.4, 0.02, -0.3])
+    assert np.isnan(r["surface_angle"][4][4:]).all()
+    assert r["surface_angle"][8].tolist() == list(range(16))
+    rows = export_csv(p, tmp_path / "v4.csv").read_text().splitlines()
+    cols = rows[0].split(",")
+    assert "battery_power" in cols and "surface_angle_16" in cols and len(rows) == 10
+    assert float(rows[4].split(",")[cols.index("battery_power")]) == pytest.approx(131.76, rel=1e-6)
+
+
+def test_older_versions_still_read(tmp_path):
+    """A log as versions 1-3 wrote it (the same header layout, fewer fields: each version only
+    appended; record sizes 640, 832 and 896 bytes, docs/logs.md) reads with the same reader,
+    its records at the offsets its header gives."""
+    p = tmp_path / "new.flight"
+    log = FlightLog(p)
+    for i in range(5):
+        log.frame(*_objs(i))
+    log.close()
+    h, rec = read_flight_log(p)
+    last_of = {1: "armed", 2: "rotor_speed_meas", 3: "joint_angle"}
+    names = [f["name"] for f in h["fields"]]
+    for version, last in last_of.items():
+        keep = h["fields"][:names.index(last) + 1]
+        kn = [f["name"] for f in keep]
+        dt = np.dtype([(n, rec.dtype.fields[n][0]) for n in kn])
+        assert dt.itemsize == {1: 640, 2: 832, 3: 896}[version]    # what those versions wrote
+        q = tmp_path / f"v{version}.flight"
+        old = {k: v for k, v in h.items() if k != "struct"}      # the reader does not use it
+        q.write_bytes(json.dumps(dict(old, version=version, fields=keep,
+                                      record_size=dt.itemsize)).encode() + b"\n"
+                      + rec[kn].astype(dt).tobytes())
+        h2, r2 = read_flight_log(q)
+        assert h2["version"] == version and list(r2.dtype.names) == kn and len(r2) == 5
+        assert r2["true_pos"].tolist() == rec["true_pos"].tolist()
+        np.testing.assert_array_equal(r2[last], rec[last])
+        assert "surface_angle" not in r2.dtype.names and "battery_power" not in r2.dtype.names
+        assert len(export_csv(q, tmp_path / f"v{version}.csv").read_text().splitlines()) == 6
+
+
+def test_state_line_to_log_carries_surfaces_airspeed_and_battery(tmp_path):
+    """A tiltrotor state line from the physics, as the autopilot parses it (jsonlink, then
+    parse_state) and its airspeed stage estimates from it (as AutopilotLoop: the stage after
+    the estimator): the "surfaces" (4 control surfaces), the stage's airspeed and the battery
+    reach the log; an airframe without wings or pitot logs NaN; a malformed "surfaces" is
+    refused like any bad state field."""
+    from autopilot.app.sensor_frame import StateLineError, parse_state
+    from autopilot.estimation.airspeed import make_airspeed_stage
+    from simbridge.simulator import Simulator
+    from sitl.airframe import load_airframe
+    from sitl.jsonlink import decode_state, encode_state
+
+    af = load_airframe("tiltrotor")
+    sim = Simulator(af)
+    stage = make_airspeed_stage(af, {"ARSPD_USE": 1, "ARSPD_WIND_TAU": 5.0})
+    assert stage is not None and stage.has_sensor and make_airspeed_stage(
+        load_airframe("os4"), {"ARSPD_USE": 1, "ARSPD_WIND_TAU": 5.0}) is None
+    pwm = [1900.0, 1500.0, 0.0, 1500.0] + [1000.0] * 4 + [1000.0] * 4 + [0.0] * 4
+    log = FlightLog(tmp_path / "s.flight")
+    frames, speeds = [], []
+    for fc in range(1, 51):
+        f = parse_state(decode_state(encode_state(sim.step_frame(pwm, 250))), fc)
+        est = stage.update(Estimate(f.time_s, f.pos_ned_m, f.vel_ned_m_s, f.q_ned_frd,
+                                    f.gyro_true_frd_rad_s), f)
+        frames.append(f)
+        speeds.append(est.airspeed)
+        log.frame(f, est, *_objs(fc)[2:])
+    log.frame(frames[-1], *_objs(51)[1:])             # no stage (Estimate.airspeed None)
+    log.close()
+    _, r = read_flight_log(tmp_path / "s.flight")
+    last = frames[-1]
+    assert len(last.surface_angle_rad) == 4 and last.surface_angle_rad[0] > 0.2   # aileron
+    assert r["surface_angle"][-2][:4].tolist() == pytest.approx(last.surface_angle_rad)
+    got = [f.airspeed for f in frames if f.airspeed is not None]
+    assert 2 <= len(got) <= 5                                   # 20 Hz over 0.2 s
+    assert not any(g.healthy for g in got)                      # at rest: below the usable speed
+    assert r["airspeed"][:-1].tolist() == pytest.approx([a.airspeed_m_s for a in speeds], rel=1e-6)
+    assert not r["airspeed_from_sensor"].any()                  # so the synthetic |v - w|
+    assert r["airspeed"][-2] == pytest.approx(math.sqrt(sum(v * v for v in last.vel_ned_m_s)),
+                                              rel=1e-6, abs=1e-9)
+    assert np.isnan(r["airspeed"][-1])
+    assert r["battery_voltage"][-2] == pytest.approx(last.battery_voltage_v)
+    assert r["battery_current"][-2] == pytest.approx(last.battery_current_a)   # avionics only
+    good = sim.step_frame(pwm, 250)
+    for bad in ("x", ["a"], [[1.0]]):
+        with pytest.raises(StateLineError, match="surfaces"):
+            parse_state(dict(good, surfaces=bad), 99)
+    assert parse_state({k: v for k, v in good.items() if k != "surfaces"}, 99).surface_angle_rad == ()

@@ -142,7 +142,7 @@ def test_biotetra_turn_poses_follow_the_logged_servo_angles(biotetra_log):
 
 def test_log_has_the_actuator_truth(biotetra_log):
     h, rec = read_flight_log(biotetra_log)
-    assert h["version"] == 3
+    assert h["version"] == 4
     assert np.all(np.isnan(rec["joint_angle"]))          # no arm
     assert {"servo_angle", "servo_cmd", "rotor_speed_meas"} <= set(rec.dtype.names)
     assert np.all(np.isfinite(rec["servo_angle"][:, :8])) and np.all(np.isnan(rec["servo_angle"][:, 8:]))
@@ -171,7 +171,7 @@ def test_hexarm_poses_follow_the_logged_joint_angles(hexarm_log):
     tr = Track(hexarm_log)
     af = tr.af
     arm = af.component("arm")
-    assert tr.header["version"] == 3 and arm.n == 2
+    assert tr.header["version"] == 4 and arm.n == 2
     ja = tr.rec["joint_angle"]
     assert np.all(np.isfinite(ja[:, :2])) and np.all(np.isnan(ja[:, 2:]))
     model = build_render_model(af)
