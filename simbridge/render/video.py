@@ -98,7 +98,7 @@ def figures(r, mode_name, names) -> list[str]:
             err[2] = 0.0
         lines.append(f"pos err {float(np.linalg.norm(err)):.2f} m")
     lines.append(f"alt {-pos[2]:.1f} m  gs {math.hypot(vel[0], vel[1]):.1f} m/s")
-    if "airspeed" in names:
+    if "airspeed" in names and math.isfinite(float(r["airspeed"])):   # NaN: no pitot / no sample yet
         lines.append(f"airspeed {float(r['airspeed']):.1f} m/s")
     ro, pi, ya = _rpy_deg(r["true_q"])
     lines.append(f"r {ro:+4.0f} p {pi:+4.0f} y {ya:+4.0f} deg")

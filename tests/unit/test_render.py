@@ -151,6 +151,20 @@ def test_log_has_the_actuator_truth(biotetra_log):
     assert h["meta"]["airframe"] == "biotetra"
 
 
+def test_overlay_shows_airspeed_only_when_there_is_one(biotetra_log):
+    """Version 4 logs carry `airspeed` for every airframe (NaN without a pitot): the overlay
+    shows the figure only where it is finite."""
+    from simbridge.render.video import figures
+    _, rec = read_flight_log(biotetra_log)
+    names = set(rec.dtype.names)
+    r = rec[len(rec) // 2]
+    assert np.isnan(r["airspeed"])                        # the BioTetra has no pitot
+    assert not any(l.startswith("airspeed") for l in figures(r, str, names))
+    r = r.copy()
+    r["airspeed"] = 13.75
+    assert "airspeed 13.8 m/s" in figures(r, str, names)
+
+
 @pytest.fixture(scope="module")
 def hexarm_log(tmp_path_factory):
     return render_flights.hexarm_reach(tmp_path_factory.mktemp("hexarm"))
