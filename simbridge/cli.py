@@ -9,10 +9,14 @@ import os
 import signal
 import sys
 
-if "--viewer" not in sys.argv[1:]:
-    # physics only: MuJoCo's import then skips its OpenGL context (glfw), a third of its
-    # import time (start-up); the live viewer chooses its backend itself (simbridge.render.gl)
-    os.environ.setdefault("MUJOCO_GL", "disable")
+# physics only: MuJoCo's import then skips its OpenGL context (glfw), a third of its import
+# time (start-up); the live viewer chooses its backend itself (simbridge.render.gl). MuJoCo
+# reads MUJOCO_GL once, at its import (below): the variable is removed again after it, so that
+# a process that imports this module (the tests) does not pass "disable" on to its children
+# (sitl-render would then refuse to render).
+_GL_DISABLED_HERE = "--viewer" not in sys.argv[1:] and "MUJOCO_GL" not in os.environ
+if _GL_DISABLED_HERE:
+    os.environ["MUJOCO_GL"] = "disable"
 
 from sitl.airframe import AirframeError, load_airframe
 from sitl.cli_common import add_common_arguments, setup_logging
@@ -22,6 +26,9 @@ from simbridge.environment.wind import Gust, WindConfig
 from simbridge.faults import FaultError, parse_fault_arg
 from simbridge.link.server import PhysicsServer, log
 from simbridge.simulator import Simulator
+
+if _GL_DISABLED_HERE:
+    del os.environ["MUJOCO_GL"]
 
 _log = logging.getLogger(__name__)
 

@@ -42,3 +42,14 @@ def test_log_format_and_levels():
     assert _py("-c", code.format(level="debug")).stderr.splitlines() == [
         "prog: DEBUG autopilot.x: d", "prog: INFO autopilot.x: i", "prog: WARNING autopilot.x: w",
         "prog: ERROR autopilot.x: e", "prog: WARNING otherlib: other w"]
+
+
+def test_simbridge_import_skips_the_gl_context_without_leaking_mujoco_gl():
+    """simbridge's MuJoCo import skips the OpenGL context (start-up), and MUJOCO_GL is gone
+    again after it: a process importing simbridge.cli (the test suite) must not hand
+    MUJOCO_GL=disable to the children it starts (sitl-render could not render)."""
+    code = ("import os, sys; os.environ.pop('MUJOCO_GL', None); import simbridge.cli; "
+            "gl = sys.modules['mujoco.rendering.classic.gl_context']; "
+            "print(os.environ.get('MUJOCO_GL'), hasattr(gl, 'GLContext'))")
+    r = _py("-c", code)
+    assert r.returncode == 0 and r.stdout.split() == ["None", "False"], r.stderr
