@@ -38,7 +38,7 @@ from autopilot.commander.full_pose import body_rates_from_euler
 from autopilot.control.full_pose import FullPoseController, full_pose_config_from_params
 from autopilot.control.hexarm.controller import HexarmController, hexarm_config_from_params
 from autopilot.control.os4_controller import Os4Controller, os4_config_from_params
-from autopilot.estimation.airspeed import make_airspeed_stage
+from autopilot.estimation.airspeed import NoAirspeed, make_airspeed_stage
 from autopilot.estimation.com_reference import make_com_reference
 from autopilot.estimation.truth import TruthEstimator
 from autopilot.mission.store import MissionStore
@@ -122,7 +122,8 @@ class Autopilot:
         self.params.set("SYSID_THISMAV", opts.sysid, persist=False)
         self.estimator = make_estimator(self.params, origin)
         self.com = make_com_reference(airframe)
-        self.airspeed = make_airspeed_stage(airframe, self.params)   # None: no wings, no pitot
+        self.airspeed = (make_airspeed_stage(airframe, self.params)  # wings / pitot
+                         or NoAirspeed())                           # neither: passes through
         ctl_cls, ctl_cfg = CONTROLLERS[airframe.controller]
         self.controller = ctl_cls(airframe, ctl_cfg(self.params))
         self.allocator = ALLOCATORS[airframe.allocator](airframe)
@@ -187,8 +188,8 @@ class Autopilot:
 
     # ---------------------------------------------------------------- configuration
     def _stages(self):
-        stages = (self.estimator, self.controller, self.phase, self.monitor, self.allocator)
-        return stages if self.airspeed is None else stages + (self.airspeed,)
+        return (self.estimator, self.controller, self.phase, self.monitor, self.allocator,
+                self.airspeed)
 
     def _param_changed(self, name: str, value: float) -> None:
         if name == "AHRS_EKF_TYPE" and not self.commander.armed:
@@ -238,8 +239,7 @@ class Autopilot:
         """The pipeline for one lockstep frame (see module docstring)."""
         cm = self.commander
         est = self.com.update(self.estimator.update(frame), frame)   # base -> system CoM
-        if self.airspeed is not None:                 # wings / pitot: airspeed, wind, AoA
-            est = self.airspeed.update(est, frame)
+        est = self.airspeed.update(est, frame)        # wings / pitot: airspeed, wind, AoA
         sp = cm.update(frame, est, self.estimator.health(), self.status.thrust_n,
                        1.0 / self.frame_rate)
         phase = self.phase.update(est, sp)

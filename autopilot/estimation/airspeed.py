@@ -101,6 +101,16 @@ class AirspeedStage:
         return replace(est, airspeed=self.last)
 
 
+class NoAirspeed:
+    """Airframes without wings or pitot (make_airspeed_stage gives None): the estimate passes
+    unchanged, Estimate.airspeed stays None (VFR_HUD 0, no AOA_SSA, the flight log NaN)."""
+    name = "none"
+    param_prefixes = ()
+
+    def update(self, est: Estimate, frame: SensorFrame) -> Estimate:
+        return est
+
+
 def make_airspeed_stage(airframe, params):
     """The stage for `airframe`: with surfaces or a pitot, else None (no stage)."""
     pitot = airframe.component("airspeed")
