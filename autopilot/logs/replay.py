@@ -43,9 +43,10 @@ class OfflineRecorder:
 
     Each step: the simulator's state dict is encoded to the JSON bytes simbridge would send
     (sitl.jsonlink.encode_state), logged with `logs.sensor_line`, decoded again and parsed -
-    so the autopilot sees the same floats a replay of the sensor log sees. The per-stage
-    outputs (estimate, setpoint, wrench) are captured by wrapping the stage objects' `update`
-    methods on the instances (restored by `detach()`), then `logs.frame(...)` is called.
+    so the autopilot sees the same floats a replay of the sensor log sees. The pipeline's
+    outputs (the estimate after every estimate stage - CoM reference, airspeed -, setpoint,
+    wrench) are captured where the loop hands them to its own log (Autopilot._record, wrapped
+    on the instance, restored by `detach()`), then `logs.frame(...)` is called.
     """
 
     def __init__(self, loop, logs):
@@ -53,24 +54,21 @@ class OfflineRecorder:
         self.logs = logs
         self.last: dict = {}
         ap = loop.ap
-        self._wrapped = []
-        for key, obj in (("est", ap.estimator), ("sp", ap.commander), ("wrench", ap.controller)):
-            orig = obj.update
+        orig = ap._record
 
-            def wrapper(*a, _orig=orig, _key=key, **k):
-                r = _orig(*a, **k)
-                self.last[_key] = r
-                return r
-            obj.update = wrapper
-            self._wrapped.append(obj)
+        def record(frame, est, sp, wrench, out, status, _orig=orig):
+            self.last.update(est=est, sp=sp, wrench=wrench)
+            return _orig(frame, est, sp, wrench, out, status)
+        ap._record = record
+        self._attached = True
 
     def detach(self) -> None:
-        for obj in self._wrapped:
+        if self._attached:
             try:
-                del obj.update
+                del self.loop.ap._record
             except AttributeError:
                 pass
-        self._wrapped = []
+        self._attached = False
 
     def step(self):
         from sitl.jsonlink import encode_state

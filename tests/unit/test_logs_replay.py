@@ -48,3 +48,31 @@ def test_replay_is_bit_identical(tmp_path, params, factory):
         assert replayed.tobytes() == np.ascontiguousarray(r[field]).tobytes(), field
     assert np.array_equal([e.time_s for e in ests], r["time_s"])
     assert [e.valid_position for e in ests] == r["est_valid_pos"].tolist()
+
+
+def test_offline_recorder_logs_the_pipeline_estimate(tmp_path):
+    """OfflineRecorder logs what the loop itself logs (Autopilot._record: the estimate after
+    the CoM and airspeed stages), not the estimator's raw output: on the tiltrotor the
+    recorder's .flight and the autopilot's own (OfflineLoop state_dir) agree, airspeed
+    included (finite: the airspeed stage's estimate, synthetic below the pitot's usable speed)."""
+    L = OfflineLoop(load_airframe("tiltrotor"), state_dir=tmp_path / "ap")
+    logs = open_logs(tmp_path / "rec", meta={"airframe": "tiltrotor"})
+    rec = OfflineRecorder(L, logs)
+    rec.run_for(0.5)
+    c = L.commander
+    assert c.set_mode(CopterMode.GUIDED).result == 0
+    assert c.arm().result == 0, c.prearm_failures()
+    assert c.takeoff(2.0).result == 0
+    rec.run_for(2.0)
+    rec.detach()
+    logs.close()
+    L.close()
+    _, mine = read_flight_log(logs.paths()["flight"])
+    _, own = read_flight_log(L.ap.logs.paths()["flight"])
+    assert len(mine) == len(own) == 625
+    assert np.isfinite(mine["airspeed"]).all() and mine["airspeed"].max() > 0.3     # it climbed
+    for field in ("airspeed", "airspeed_from_sensor", "est_pos", "est_vel", "est_q",
+                  "surface_angle", "battery_power"):
+        np.testing.assert_array_equal(mine[field], own[field], err_msg=field)
+    assert mine["airspeed"][-1] == np.float32(L.ap.airspeed.last.airspeed_m_s)
+    assert "_record" not in vars(L.ap)                                  # detached
