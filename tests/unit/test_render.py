@@ -142,13 +142,27 @@ def test_biotetra_turn_poses_follow_the_logged_servo_angles(biotetra_log):
 
 def test_log_has_the_actuator_truth(biotetra_log):
     h, rec = read_flight_log(biotetra_log)
-    assert h["version"] == 3
+    assert h["version"] == 4
     assert np.all(np.isnan(rec["joint_angle"]))          # no arm
     assert {"servo_angle", "servo_cmd", "rotor_speed_meas"} <= set(rec.dtype.names)
     assert np.all(np.isfinite(rec["servo_angle"][:, :8])) and np.all(np.isnan(rec["servo_angle"][:, 8:]))
     flying = rec["armed"] & (rec["time_s"] > 3.0)
     assert np.all(rec["rotor_speed_meas"][flying, :4] > 100.0)
     assert h["meta"]["airframe"] == "biotetra"
+
+
+def test_overlay_shows_airspeed_only_when_there_is_one(biotetra_log):
+    """Version 4 logs carry `airspeed` for every airframe (NaN without a pitot): the overlay
+    shows the figure only where it is finite."""
+    from simbridge.render.video import figures
+    _, rec = read_flight_log(biotetra_log)
+    names = set(rec.dtype.names)
+    r = rec[len(rec) // 2]
+    assert np.isnan(r["airspeed"])                        # the BioTetra has no pitot
+    assert not any(l.startswith("airspeed") for l in figures(r, str, names))
+    r = r.copy()
+    r["airspeed"] = 13.75
+    assert "airspeed 13.8 m/s" in figures(r, str, names)
 
 
 @pytest.fixture(scope="module")
@@ -171,7 +185,7 @@ def test_hexarm_poses_follow_the_logged_joint_angles(hexarm_log):
     tr = Track(hexarm_log)
     af = tr.af
     arm = af.component("arm")
-    assert tr.header["version"] == 3 and arm.n == 2
+    assert tr.header["version"] == 4 and arm.n == 2
     ja = tr.rec["joint_angle"]
     assert np.all(np.isfinite(ja[:, :2])) and np.all(np.isnan(ja[:, 2:]))
     model = build_render_model(af)
