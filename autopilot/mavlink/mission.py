@@ -294,6 +294,7 @@ class MissionService:
         self.bursts = 0
         self.uploads_completed = 0
         self.uploads_failed = 0
+        self.rerequests = 0               # item requests repeated on a timeout (statistics)
         store.on_change(self._on_store_change)
         self._handlers = {
             "MISSION_COUNT": self._on_count,
@@ -335,6 +336,7 @@ class MissionService:
                 if now - up.sent_wall < ITEM_TIMEOUT_S:
                     continue
                 up.retries += 1
+                self.rerequests += 1
                 # alternate: legacy-only scripts ignore REQUEST_INT, strict ones the legacy one
                 self._request(up, now, REQ_LEGACY if up.last_kind == REQ_INT else REQ_INT)
         if self._xfer_link is not None:

@@ -153,9 +153,13 @@ def test_vehicle_retries_carry_a_slow_client(tmp_path):
                 dt = time.monotonic() - t0
                 assert ack is not None and ack.type == M.MAV_MISSION_ACCEPTED, ack
                 assert all(same_item(s, w) for s, w in zip(h.store.items(0), items))
+                # counted where they are sent: the proxy drops 40 % of them on the way back,
+                # and how many the client then sees depends on the two sides' timing
+                sent = h.gcs.mission_protocol.rerequests
                 repeats = len(reqs) - len({r[1] for r in reqs})
-                assert repeats > 3, "the vehicle did not re-request"
-                print(f"\nslow client, 40 %: 15 items in {dt:.1f} s, {repeats} re-requests seen")
+                assert sent > 3, f"the vehicle re-requested {sent} times"
+                print(f"\nslow client, 40 %: 15 items in {dt:.1f} s, {sent} re-requests sent, "
+                      f"{repeats} seen")
             finally:
                 c.close()
         assert h.gcs.mission_protocol.uploads_failed == 0
