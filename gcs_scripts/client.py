@@ -387,16 +387,20 @@ class Vehicle:
                 got[msg.mode_index] = msg
         self.listeners.append(take)
         try:
-            try:
-                self.request_message(M.MAVLINK_MSG_ID_AVAILABLE_MODES, 0)
+            for _ in range(3):           # a lost request or ACK is asked again, as QGC does
+                try:
+                    self.request_message(M.MAVLINK_MSG_ID_AVAILABLE_MODES, 0)
+                except CommandError as exc:
+                    if exc.result is None:
+                        continue
+                    break                # answered: the vehicle does not list its modes
                 n = None
                 deadline = time.monotonic() + 2.0
                 while time.monotonic() < deadline and (n is None or len(got) < n):
                     self.pump(0.05)
                     if got:
                         n = next(iter(got.values())).number_modes
-            except CommandError:
-                pass
+                break
         finally:
             self.listeners.remove(take)
         if got:

@@ -63,7 +63,8 @@ def test_takeoff_goto_location_and_return_to_launch(drone):
     drone.wait(lambda: abs(drone.telemetry.position().relative_altitude_m - 5.0) < 0.3
                and drone.telemetry.in_air(), "take-off to 5 m", sim_s=40)
     assert drone.telemetry.flight_mode() == FlightMode.OFFBOARD       # = ArduCopter GUIDED
-    assert drone.obs.mode() == COPTER_GUIDED
+    # the observer's own link: its copy of the heartbeat may come a moment after MAVSDK's
+    drone.wait(lambda: drone.obs.mode() == COPTER_GUIDED, "GUIDED seen by the observer", wall_s=5)
     assert abs(drone.obs.rel_alt() - 5.0) < 0.4                        # the vehicle agrees
 
     home = drone.telemetry.home()
@@ -82,7 +83,8 @@ def test_takeoff_goto_location_and_return_to_launch(drone):
     drone.action.return_to_launch()
     drone.wait(lambda: drone.telemetry.flight_mode() == FlightMode.RETURN_TO_LAUNCH,
                "RTL mode", wall_s=10)
-    assert drone.obs.mode() == COPTER_RTL
+    # the observer's own link: its copy of the heartbeat may come a moment after MAVSDK's
+    drone.wait(lambda: drone.obs.mode() == COPTER_RTL, "RTL seen by the observer", wall_s=5)
     drone.wait(lambda: _on_ground_disarmed(drone), "RTL landed and disarmed", sim_s=120)
     p = drone.telemetry.position()
     assert horiz_dist_m(home.latitude_deg, home.longitude_deg, p.latitude_deg,
@@ -95,7 +97,8 @@ def test_land_from_a_hover(drone):
     drone.takeoff(4.0)
     drone.action.land()
     drone.wait(lambda: drone.telemetry.flight_mode() == FlightMode.LAND, "LAND mode", wall_s=10)
-    assert drone.obs.mode() == COPTER_LAND
+    # the observer's own link: its copy of the heartbeat may come a moment after MAVSDK's
+    drone.wait(lambda: drone.obs.mode() == COPTER_LAND, "LAND seen by the observer", wall_s=5)
     drone.wait(lambda: drone.telemetry.landed_state() in (LandedState.LANDING,
                                                           LandedState.ON_GROUND),
                "landing", wall_s=10)
