@@ -157,6 +157,9 @@ class Wrench:
     force_frd_n: Vec3
     torque_frd_nm: Vec3
     joint_torque_nm: tuple[float, ...] = ()  # arm joints (airframes with an arm); () = none
+    # airframes with control surfaces: the body-axes air velocity v^a the controller assumed;
+    # the allocation's surface effectiveness follows from it (seed 002 §3: Gamma_j propto q)
+    air_vel_frd_m_s: Vec3 = (0.0, 0.0, 0.0)
 
 
 class ActuatorCommand(NamedTuple):
