@@ -30,6 +30,7 @@ from pathlib import Path
 
 from autopilot.allocation.effectiveness import EffectivenessAllocator
 from autopilot.allocation.rotor_monitor import RotorFailureDetector
+from autopilot.allocation.tiltrotor_allocator import TiltrotorAllocator
 from autopilot.app.arm_telemetry import ArmTelemetrySource
 from autopilot.app.physics_link import PhysicsLink, PhysicsLinkTimeout
 from autopilot.app.sensor_frame import StateLineError, parse_state
@@ -38,6 +39,8 @@ from autopilot.commander.full_pose import body_rates_from_euler
 from autopilot.control.full_pose import FullPoseController, full_pose_config_from_params
 from autopilot.control.hexarm.controller import HexarmController, hexarm_config_from_params
 from autopilot.control.os4_controller import Os4Controller, os4_config_from_params
+from autopilot.control.tiltrotor.controller import (TiltrotorController,
+                                                    tiltrotor_config_from_params)
 from autopilot.estimation.airspeed import make_airspeed_stage
 from autopilot.estimation.com_reference import make_com_reference
 from autopilot.estimation.truth import TruthEstimator
@@ -71,10 +74,11 @@ def make_estimator(params, origin: GeoOrigin):
 
 CONTROLLERS = {"os4": (Os4Controller, os4_config_from_params),
                "full_pose": (FullPoseController, full_pose_config_from_params),
-               "hexarm": (HexarmController, hexarm_config_from_params)}
+               "hexarm": (HexarmController, hexarm_config_from_params),
+               "tiltrotor": (TiltrotorController, tiltrotor_config_from_params)}
 # `fixed_rotor_mixer` and `tilt_modules`: the names older airframe files use
 ALLOCATORS = {"effectiveness": EffectivenessAllocator, "fixed_rotor_mixer": EffectivenessAllocator,
-              "tilt_modules": EffectivenessAllocator}
+              "tilt_modules": EffectivenessAllocator, "tiltrotor": TiltrotorAllocator}
 
 
 def motor_state(sp: Setpoint, armed: bool) -> MotorState:
