@@ -5,10 +5,13 @@
 #
 # STATUS (issue #11, part 1): the physics side is in (wing and tails over +-180 deg, control
 # surfaces, slipstream, wind, gusts, pitot, thrust and torque falling with the advance ratio,
-# power from the torque); the autopilot flies it only as a quadrotor with the
-# tilt at hover (controller os4, the generic effectiveness allocation). The tilt-rotor law of
-# §4.3 (body pitch held for best lift, s_0 and T_c giving the force, surfaces allocated with the
-# dynamic pressure) and ArduPlane's QuadPlane modes come next: no forward flight is claimed.
+# power from the torque); the autopilot flies it with the tilt-rotor law of §4.3 (controller and
+# allocator `tiltrotor`: body pitch held for best lift, s_0 and T_c giving the force, surfaces
+# allocated with the dynamic pressure), still under the copter mode table. In-process
+# (tests/unit/test_tiltrotor_control.py) it hovers, steps 2 m, and goes from hover to 14 m/s
+# wing-borne cruise at constant altitude; the back transition from cruise speed (braking from
+# 14 m/s) does not work yet, and ArduPlane's QuadPlane modes and transitions come next. The
+# quadrotor flight of before: `controller: os4`, `allocator: effectiveness` (tilt held at 0).
 #
 # Q(s_0), the tilt. Each rotor sits on a 1-DOF hinge about -y (FRD): Rot(-e_y, s_0) turns the
 # thrust axis -e_3 (up) into (sin s_0, 0, -cos s_0): forward as s_0 goes 0 -> 90 deg, i.e.
@@ -51,14 +54,14 @@
 #     0.06 m^2 sideways, 0.08 m^2 vertically (the wing's own normal-flow drag is the surfaces');
 #   - the front rotors' wakes wash the wing at y = +-0.45 m once tilted forward (slipstream).
 name: tiltrotor
-description: Quad tilt-rotor convertible (seed 002 FW-VTOL class), flown as a quadrotor in hover for now
+description: Quad tilt-rotor convertible (seed 002 FW-VTOL class), tilt-rotor law under the copter modes for now
 vehicle: copter                 # QuadPlane mode table comes with the tilt-rotor law (issue #11)
 mav_type: QUADROTOR             # VTOL_TILTROTOR (21) with the QuadPlane mode table: pymavlink, MAVProxy
                                 # and QGC read type 21 as a plane and send ArduPlane mode numbers
                                 # (GUIDED 15), which the copter table refuses
 frame_class: quad
-controller: os4                 # hover only, tilt at 0 (see STATUS above)
-allocator: effectiveness
+controller: tiltrotor           # seed 002 §4.3 thrust-vector law (autopilot/control/tiltrotor)
+allocator: tiltrotor            # one tilt s_0, four rotors, surfaces by dynamic pressure
 
 mass_kg: 2.5
 inertia_kg_m2: [0.21, 0.19, 0.38]
