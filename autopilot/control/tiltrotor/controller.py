@@ -31,6 +31,8 @@ from autopilot.types import (NO_ALLOCATION_STATUS, AllocatorStatus, Estimate, Se
 from sitl.geometry import quat_from_matrix, quat_to_matrix, rot_x, rot_y, rot_z, wrap_pi
 
 ZERO3 = (0.0, 0.0, 0.0)
+THRUST_MIN_FRAC = 0.05     # T_c floor in POSITION flight, of the weight (law.solve: the tilt's
+                           # direction stays defined when the wing carries everything)
 
 
 @dataclass(frozen=True)
@@ -167,9 +169,8 @@ class TiltrotorController:
         acc[2] = min(0.5 * G, max(-0.5 * G, acc[2]))
         f_req = self.mass * (acc - G * np.array([0.0, 0.0, 1.0]))
         yaw = self._yaw_target(sp.yaw_rad, v_air)
-        lim = c.limits
-        if self.s0_max_rad != lim.tilt_max:
-            lim = replace(lim, tilt_max=self.s0_max_rad)
+        lim = replace(c.limits, tilt_max=self.s0_max_rad,
+                      thrust_min=THRUST_MIN_FRAC * self.mass * G)
         return solve(self.model, f_req, v_air, yaw, lim)
 
     def _yaw_target(self, sp_yaw: float, v_air) -> float:

@@ -27,8 +27,8 @@ the law picks the attitude and (s_0, T_c) so that F_0(R_d, v^a) - T_c R_d Q(s_0)
 3. yaw: the sideslip kept small (§4.3) by heading into the air-relative velocity once the
    airspeed counts (ramp 0.3 -> 0.7 AIRSPEED_MIN); the setpoint's heading below.
 4. s_0, T_c: the body-axes thrust the attitude leaves, R_d^T (F_req - F_0(R_d, v^a)), gives
-   s_0 = atan2(F_x, -F_z) in [0, tilt_max] and T_c its length along Q(s_0) e_3 (its lateral
-   part, small, is dropped). F_0 depends on R_d (seed eq. 10's difficulty); with the pitch held
+   s_0 = atan2(F_x, -F_z) in [0, tilt_max] and T_c its length along Q(s_0) e_3, at least
+   thrust_min (its lateral part, small, is dropped). F_0 depends on R_d (seed eq. 10's difficulty); with the pitch held
    the dependence is mild and a fixed-point iteration of three passes settles it, the first
    two also correcting alpha_d by the model's own force at R_d (Newton on the linear fit's
    slope) once the wing flies (k = 1), toward no body-z share left to the rotors (a downward
@@ -65,6 +65,7 @@ class ThrustVectorLimits:
     aoa_max: float = math.radians(8.0)
     angle_max: float = math.radians(30.0)   # Q_ANGLE_MAX: roll and braking pitch
     tilt_max: float = math.radians(90.0)
+    thrust_min: float = 0.0         # [N] T_c never below (the tilt stays defined; see solve)
     aero_ff: bool = True            # F_0 from the model (False: ignored, for comparisons)
 
 
@@ -151,6 +152,9 @@ def solve(model: AeroModel, f_req_ned, v_air_ned, yaw: float, lim: ThrustVectorL
     fb = R_d.T @ (f_req - f0_ned)
     s0 = math.atan2(fb[0], -fb[2])
     s0 = min(lim.tilt_max, max(0.0, s0))
-    thrust = max(0.0, fb[0] * math.sin(s0) - fb[2] * math.cos(s0))
+    # T_c >= thrust_min: a zero thrust has no direction, and the allocation slews the tilt to
+    # the wrench's direction; braking beyond the drag (fb_x < 0, s_0 clipped to 0) must turn
+    # the rotors up (ArduPlane's back transition) even while the wing still carries the weight
+    thrust = max(lim.thrust_min, fb[0] * math.sin(s0) - fb[2] * math.cos(s0))
     force = thrust * np.array([math.sin(s0), 0.0, -math.cos(s0)])
     return ThrustVector(R_d, phi, theta, yaw, s0, thrust, force, R_d.T @ f0_ned, alpha_d, k)

@@ -9,8 +9,9 @@
 # allocator `tiltrotor`: body pitch held for best lift, s_0 and T_c giving the force, surfaces
 # allocated with the dynamic pressure), still under the copter mode table. In-process
 # (tests/unit/test_tiltrotor_control.py) it hovers, steps 2 m, and goes from hover to 14 m/s
-# wing-borne cruise at constant altitude; the back transition from cruise speed (braking from
-# 14 m/s) does not work yet, and ArduPlane's QuadPlane modes and transitions come next. The
+# wing-borne cruise at constant altitude; braking from 14 m/s at 2 m/s^2 ends in hover but the
+# wing balloons ~5.6 m meanwhile (the issue's back transition within 3 m is not met yet), and
+# ArduPlane's QuadPlane modes and transitions come next. The
 # quadrotor flight of before: `controller: os4`, `allocator: effectiveness` (tilt held at 0).
 #
 # Q(s_0), the tilt. Each rotor sits on a 1-DOF hinge about -y (FRD): Rot(-e_y, s_0) turns the
