@@ -19,7 +19,7 @@ from autopilot.control.tiltrotor.controller import (TiltrotorController,
 from autopilot.estimation.airspeed import AirspeedStage
 from autopilot.estimation.truth import TruthEstimator
 from autopilot.params.store import ParamStore, load_schema
-from autopilot.types import (NO_ALLOCATION_STATUS, ActuatorFeedback, FlightPhase, MotorState,
+from autopilot.types import (ActuatorFeedback, FlightPhase, MotorState,
                              Setpoint, SetpointKind)
 from sitl.airframe import load_airframe
 from sitl.geo import DEFAULT_HOME

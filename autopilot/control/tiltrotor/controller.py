@@ -1,7 +1,7 @@
 """`TiltrotorController` (controller "tiltrotor"): seed 002 §4.3's thrust-vector law for the
 quad tilt-rotor, from (estimate, setpoint) to the body wrench the tilt-rotor allocation realises.
 
-    a_d   = a_ff + K_p (p_r - p) + K_d (v_r - v) + K_i int(e_z + (K_d/K_p) e_vz)  (translational loop)
+    a_d   = a_ff + K_p (p_r - p) + K_d (v_r - v) + K_i int(e_z + (K_d/K_p) e_vz)   (translation)
     F_req = m a_d - m g e_3                                            (seed eq. 1, NED)
     (R_d, s_0, T_c) = law.solve(F_req, v^a, yaw)                       (§4.3: pitch for lift,
                                                                         s_0 and T_c the force)
