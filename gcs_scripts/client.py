@@ -141,8 +141,10 @@ class Vehicle:
                  source_component: int = 190, echo_texts: bool = False, track: bool = False,
                  diagnose: bool = False):
         self.url = url
+        # "all" named, not left to pymavlink's process-wide current dialect (any earlier
+        # mavlink_connection(dialect=...) changes it): AVAILABLE_MODES is not in ardupilotmega
         self.m = mavutil.mavlink_connection(url, source_system=source_system,
-                                            source_component=source_component)
+                                            source_component=source_component, dialect="all")
         self.wall_timeout = wall_timeout
         self.echo_texts, self.record, self.diagnose = echo_texts, track, diagnose
         self.sysid: int | None = None

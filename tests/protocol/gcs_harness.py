@@ -53,8 +53,10 @@ class Harness:
 
 
 def connect(port: int, kind="udpout", source_system=255, source_component=190):
+    # "all" (a superset of ardupilotmega): pymavlink's dialect is process-wide, and a harness
+    # that set ardupilotmega took AVAILABLE_MODES from every later connection in the worker
     m = mavutil.mavlink_connection(f"{kind}:127.0.0.1:{port}", source_system=source_system,
-                                   source_component=source_component, dialect="ardupilotmega")
+                                   source_component=source_component, dialect="all")
     return m
 
 
