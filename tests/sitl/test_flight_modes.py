@@ -50,8 +50,14 @@ def test_guided_takeoff_goto_global_and_land(sitl_factory):
             lat, lon, 8.0, 0, 0, 0, 0, 0, 0, 0, 0)
     g.wait(lambda: abs(g.pos()[1] - 20.0) < 0.5 and abs(g.pos()[0]) < 0.5, sim_s=30,
            what="20 m east")
-    # the tracked targets come back (PX4-style default streams, armed only)
-    g.wait(lambda: "POSITION_TARGET_LOCAL_NED" in g.last and "ATTITUDE_TARGET" in g.last,
+    # the tracked targets come back (PX4-style default streams, armed only); once settled, a
+    # target stamped after the position it is compared with (an older one, sent while the
+    # vehicle still moved at metres per second, lags it by up to a stream period)
+    g.wait(lambda: math.hypot(g.last["LOCAL_POSITION_NED"].vx, g.last["LOCAL_POSITION_NED"].vy)
+           < 0.3, sim_s=10, what="settled at 20 m east")
+    t_pos = g.last["LOCAL_POSITION_NED"].time_boot_ms
+    g.wait(lambda: "POSITION_TARGET_LOCAL_NED" in g.last and "ATTITUDE_TARGET" in g.last
+           and g.last["POSITION_TARGET_LOCAL_NED"].time_boot_ms >= t_pos,
            sim_s=3, what="target telemetry")
     pt, at = g.last["POSITION_TARGET_LOCAL_NED"], g.last["ATTITUDE_TARGET"]
     assert abs(pt.y - g.pos()[1]) < 1.0 and not pt.type_mask & 0b111
