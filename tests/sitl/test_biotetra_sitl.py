@@ -107,8 +107,10 @@ def test_readme_sequence_on_one_biotetra_sitl(tmp_path):
     """Issue #17: the README's BioTetra commands exactly as written, one after another on one
     `sitl --airframe biotetra` (the airframe's EKF on its 0.3 m GPS): each script's pass limit
     follows the estimator the vehicle reports (0.5 x EKF_GPS_P_NOISE for both;
-    measured here 91-94 mm and 6.8-9.1 cm, against 150 mm and 15 cm) and says so."""
-    s = Sitl(tmp_path, speedup=0, airframe="biotetra")
+    measured here 91-94 mm and 6.8-9.1 cm, against 150 mm and 15 cm) and says so.
+    Paced at 4x (the README's `sitl` runs at 1x): as fast as possible with a core kept busy,
+    the scripts' setpoint latency in simulated time gave 159 mm."""
+    s = Sitl(tmp_path, speedup=4, airframe="biotetra")
     try:
         out = {}
         for script, args in (("figure8.py", ()), ("omni_rotate.py", ()),
