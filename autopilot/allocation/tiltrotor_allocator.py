@@ -29,10 +29,20 @@ Per frame, with s the measured tilt (servo feedback; the command without it):
      rotation's omega x p left out). In cruise the 10 x 5 in propellers run near J 0.6, where
      the static b W^2 would over-predict the thrust fourfold.
 Rotor failures are not re-allocated here (the failure set passes through to the status).
+
+The per-frame path (allocate) works on plain floats: four rotors and three surface channels
+are too few for numpy's per-call overhead to pay. Step 3's minimum-norm solution is
+x = A^T (A A^T)^-1 rhs through a 4 x 4 Cholesky factor, used where A is well conditioned
+(cond(A A^T) <= tr(A A^T) tr((A A^T)^-1) below KAPPA_MAX: then no singular value is near
+RCOND and the normal equations lose nothing measurable); elsewhere (the tilt at 90 deg with no
+airspeed: rank 3) numpy's SVD lstsq as the docstring says. Step 5's Newton starts from the
+last frame's speeds (the second fixed-point pass from the first's), its bracket from the
+frame's thrusts at MOT_SPIN_MIN/MAX.
 """
 from __future__ import annotations
 
 import math
+from operator import sub
 
 import numpy as np
 
@@ -44,6 +54,7 @@ from sitl.jsonlink import throttle_to_pwm
 
 VERTICAL_WEIGHT = 4.0
 RCOND = 1e-9
+KAPPA_MAX = 1e7        # bound on cond(A A^T) for the Cholesky path of step 3 (else SVD lstsq)
 
 
 class TiltrotorAllocator:
@@ -85,6 +96,19 @@ class TiltrotorAllocator:
         self.n_channels = max(used) + 1
         self.rate_up = math.radians(40.0)
         self.rate_dn = self.rate_up
+        # plain-float copies for the per-frame path
+        self._bl = tuple(float(x) for x in self.b)
+        self._kdl = tuple(float(x) for x in self.kdrag)
+        self._radl = tuple(float(x) for x in self.radius)
+        self._pxl = tuple(tuple(float(x) for x in row) for row in self._px)
+        self._pzl = tuple(tuple(float(x) for x in row) for row in self._pz)
+        self._ppl = tuple(zip(*self._pxl, *self._pzl))      # per rotor (px_xyz, pz_xyz)
+        self._adv_torque = any(k is not None for k in self.k_torque)
+        self._surf_lo = tuple(float(r[0]) for r in self.surf_range)
+        self._surf_hi = tuple(float(r[1]) for r in self.surf_range)
+        self._rotor_pwm = tuple(zip(self.rotor_channels, self.rotor_max_speed))
+        self._servo_pwm = tuple(zip(self.servo_channels, self.servo_pwm))
+        self._surf_pwm = tuple(zip(self.surf_channels, self.surf_pwm))
         self.set_limits(spin_min, spin_max, spin_arm)
         self.reset()
 
@@ -101,18 +125,24 @@ class TiltrotorAllocator:
         self.w_arm = spin_arm * wm
         self.f_lo = self.b * self.w_min ** 2      # static (no inflow); allocate() uses its frame's
         self.f_hi = self.b * self.w_max ** 2
+        self._wminl = tuple(float(x) for x in self.w_min)
+        self._wmaxl = tuple(float(x) for x in self.w_max)
+        self._flol = tuple(float(x) for x in self.f_lo)
+        self._fhil = tuple(float(x) for x in self.f_hi)
 
     # ---------------------------------------------------------------- propeller model
     def thrust_at(self, w, v_axial: float) -> np.ndarray:
         """Rotor thrusts [N] at speeds w [rad/s] with axial inflow v_axial [m/s]: b W^2 times
         C_T(J)/C_T(0) = 1 + k1 J + k2 J^2 + k3 J^3 floored at 0 (simbridge's model)."""
-        w = np.asarray(w, float)
-        out = self.b * w * w
+        return np.array(self._thrusts([float(x) for x in w], float(v_axial)))
+
+    def _thrusts(self, w, v_axial: float) -> list:
+        out = [b * x * x for b, x in zip(self._bl, w)]
         if v_axial <= 0.0:
             return out
         for i, k in enumerate(self.k_thrust):
             if k is not None:
-                j = math.pi * v_axial / (max(float(w[i]), 1e-6) * self.radius[i])
+                j = math.pi * v_axial / (max(w[i], 1e-6) * self._radl[i])
                 out[i] *= max(0.0, 1.0 + j * (k[0] + j * (k[1] + j * k[2])))
         return out
 
@@ -121,41 +151,56 @@ class TiltrotorAllocator:
         [w_min, w_max]: b W^2 r(pi V / (W R)) = f, solved per rotor by Newton's method kept
         inside a bracket (the thrust rises with W at fixed V wherever it is positive), from
         `guess` (the last frame's speeds: two or three steps) or the top speed."""
-        f = np.maximum(np.asarray(f, float), 0.0)
-        w = np.sqrt(f / self.b)
-        if v_axial <= 0.0:
-            return np.clip(w, self.w_min, self.w_max)
-        for i, k in enumerate(self.k_thrust):
-            if k is None:
-                continue
-            b, c = float(self.b[i]), math.pi * v_axial / float(self.radius[i])
-            lo, hi = float(self.w_min[i]), float(self.w_max[i])
+        v = float(v_axial)
+        f = [float(x) for x in f]
+        g = None if guess is None else [float(x) for x in guess]
+        if v > 0.0:
+            lo, hi = self._thrusts(self._wminl, v), self._thrusts(self._wmaxl, v)
+        else:
+            lo, hi = self._flol, self._fhil
+        return np.array(self._speeds(f, v, g, lo, hi))
 
-            def g(x):        # thrust(x) - f and its slope, J = c / x
-                j = c / x
-                r = 1.0 + j * (k[0] + j * (k[1] + j * k[2]))
-                if r <= 0.0:
-                    return -f[i], 0.0
-                dr = -(k[0] + j * (2.0 * k[1] + 3.0 * j * k[2])) * j / x
-                return b * x * x * r - f[i], b * (2.0 * x * r + x * x * dr)
-            if g(hi)[0] <= 0.0:
-                w[i] = hi
+    def _speeds(self, f, v_axial: float, guess, f_lo, f_hi) -> list:
+        """speeds_for on floats; f_lo, f_hi: the thrusts at w_min, w_max at this inflow."""
+        sqrt = math.sqrt
+        wmin, wmax, bl = self._wminl, self._wmaxl, self._bl
+        if v_axial <= 0.0:
+            return [min(wmax[i], max(wmin[i], sqrt(max(f[i], 0.0) / bl[i])))
+                    for i in range(self.n)]
+        w = []
+        for i, k in enumerate(self.k_thrust):
+            fi = f[i] if f[i] > 0.0 else 0.0
+            if k is None:
+                w.append(sqrt(fi / bl[i]))
                 continue
-            if g(lo)[0] >= 0.0:
-                w[i] = lo
+            lo, hi = wmin[i], wmax[i]
+            if fi >= f_hi[i]:
+                w.append(hi)
                 continue
-            x = float(guess[i]) if guess is not None and lo < guess[i] < hi else hi
+            if fi <= f_lo[i]:
+                w.append(lo)
+                continue
+            b, c = bl[i], math.pi * v_axial / self._radl[i]
+            k0, k1, k2 = k
+            tol = 1e-9 * fi if fi > 1.0 else 1e-9
+            x = guess[i] if guess is not None and lo < guess[i] < hi else hi
             for _ in range(40):
-                gx, dg = g(x)
+                j = c / x                      # thrust(x) - f and its slope, J = c / x
+                r = 1.0 + j * (k0 + j * (k1 + j * k2))
+                if r <= 0.0:
+                    gx, dg = -fi, 0.0
+                else:
+                    dr = -(k0 + j * (2.0 * k1 + 3.0 * j * k2)) * j / x
+                    gx, dg = b * x * x * r - fi, b * (2.0 * x * r + x * x * dr)
                 if gx > 0.0:
                     hi = x
                 else:
                     lo = x
-                if abs(gx) < 1e-9 * max(1.0, f[i]):
+                if abs(gx) < tol:
                     break
                 xn = x - gx / dg if dg > 0.0 else lo - 1.0
                 x = xn if lo < xn < hi else 0.5 * (lo + hi)
-            w[i] = x
+            w.append(x)
         return w
 
     def reset(self) -> None:
@@ -178,14 +223,17 @@ class TiltrotorAllocator:
         """(C_Q(J)/C_Q(0)) / (C_T(J)/C_T(0)) per rotor at speeds w: the drag torque per newton
         of thrust relative to the static d/b (capped at 4: near zero thrust the ratio is
         unbounded and a linear share of it meaningless)."""
-        out = np.ones(self.n)
+        return np.array(self._ratios([float(x) for x in w], float(v_axial)))
+
+    def _ratios(self, w, v_axial: float) -> list:
+        out = [1.0] * self.n
         if v_axial <= 0.0:
             return out
         for i in range(self.n):
             kt, kq = self.k_thrust[i], self.k_torque[i]
             if kt is None and kq is None:
                 continue
-            j = math.pi * v_axial / (max(float(w[i]), 1e-6) * self.radius[i])
+            j = math.pi * v_axial / (max(w[i], 1e-6) * self._radl[i])
             ft = 1.0 if kt is None else max(0.0, 1.0 + j * (kt[0] + j * (kt[1] + j * kt[2])))
             fq = 1.0 if kq is None else max(0.0, 1.0 + j * (kq[0] + j * (kq[1] + j * kq[2])))
             out[i] = min(4.0, fq / ft) if ft > 0.25 else min(4.0, fq / 0.25)
@@ -215,11 +263,96 @@ class TiltrotorAllocator:
         """(df [N], u [rad]) of step 3. The equal shares T_c/n of the collective make a torque
         of their own once tilted (sum_i p_i x d(s): the rotors sit 3 cm above the CoM, so
         -0.03 T_c sin(s) in pitch); the offsets and surfaces supply tau minus that."""
-        A = self.torque_matrix(s, v_frd, drag_ratio, bs)
-        t0 = A[:3, :self.n] @ np.full(self.n, collective / self.n)
-        rhs = np.array([tau[0] - t0[0], tau[1] - t0[1], tau[2] - t0[2], 0.0])
-        x = np.linalg.lstsq(A, rhs, rcond=RCOND)[0]
-        return x[:self.n], x[self.n:]
+        rows = self.model.surface_rows(v_frd) if bs is None else \
+            tuple([float(x) for x in r] for r in np.asarray(bs, float))
+        ratio = None if drag_ratio is None else [float(x) for x in drag_ratio]
+        df, u = self._split(float(tau[0]), float(tau[1]), float(tau[2]), math.sin(s),
+                            math.cos(s), float(collective), ratio, rows)
+        return np.array(df), np.array(u)
+
+    def _split(self, t0, t1, t2, sn, cs, T, ratio, bs) -> tuple[list, list]:
+        """split_torque on floats: sn, cs the tilt's sine and cosine, ratio the drag ratios
+        (None: 1), bs the surface columns as three rows."""
+        n = self.n
+        kd = self._kdl if ratio is None else [a * b for a, b in zip(self._kdl, ratio)]
+        a0, a1, a2 = [], [], []
+        m00 = m11 = m22 = m10 = m20 = m21 = m30 = m31 = m32 = 0.0
+        for (px0, px1, px2, pz0, pz1, pz2), k in zip(self._ppl, kd):
+            x = sn * px0 - cs * pz0 - sn * k
+            y = sn * px1 - cs * pz1
+            z = sn * px2 - cs * pz2 + cs * k
+            a0.append(x)
+            a1.append(y)
+            a2.append(z)
+            m00 += x * x
+            m11 += y * y
+            m22 += z * z
+            m10 += y * x
+            m20 += z * x
+            m21 += z * y
+            m30 += x
+            m31 += y
+            m32 += z
+        s0, s1, s2 = bs
+        for x, y, z in zip(s0, s1, s2):
+            m00 += x * x
+            m11 += y * y
+            m22 += z * z
+            m10 += y * x
+            m20 += z * x
+            m21 += z * y
+        m33 = float(n)
+        c = T / n
+        r0 = t0 - m30 * c
+        r1 = t1 - m31 * c
+        r2 = t2 - m32 * c
+        # Cholesky M = L L^T and L^-1 (tr(M^-1) = |L^-1|_F^2 bounds the condition)
+        y = None
+        d0 = m00
+        if d0 > 0.0:
+            l00 = math.sqrt(d0)
+            l10, l20, l30 = m10 / l00, m20 / l00, m30 / l00
+            d1 = m11 - l10 * l10
+            if d1 > 0.0:
+                l11 = math.sqrt(d1)
+                l21, l31 = (m21 - l20 * l10) / l11, (m31 - l30 * l10) / l11
+                d2 = m22 - l20 * l20 - l21 * l21
+                if d2 > 0.0:
+                    l22 = math.sqrt(d2)
+                    l32 = (m32 - l30 * l20 - l31 * l21) / l22
+                    d3 = m33 - l30 * l30 - l31 * l31 - l32 * l32
+                    if d3 > 0.0:
+                        l33 = math.sqrt(d3)
+                        i00, i11, i22, i33 = 1.0 / l00, 1.0 / l11, 1.0 / l22, 1.0 / l33
+                        i10 = -l10 * i00 * i11
+                        i21 = -l21 * i11 * i22
+                        i20 = -(l20 * i00 + l21 * i10) * i22
+                        i32 = -l32 * i22 * i33
+                        i31 = -(l31 * i11 + l32 * i21) * i33
+                        i30 = -(l30 * i00 + l31 * i10 + l32 * i20) * i33
+                        tr_inv = (i00 * i00 + i11 * i11 + i22 * i22 + i33 * i33 + i10 * i10
+                                  + i20 * i20 + i21 * i21 + i30 * i30 + i31 * i31 + i32 * i32)
+                        if (m00 + m11 + m22 + m33) * tr_inv < KAPPA_MAX:
+                            # z = L^-1 r (r_3 = 0), y = L^-T z
+                            z0 = i00 * r0
+                            z1 = i10 * r0 + i11 * r1
+                            z2 = i20 * r0 + i21 * r1 + i22 * r2
+                            z3 = i30 * r0 + i31 * r1 + i32 * r2
+                            y = (i00 * z0 + i10 * z1 + i20 * z2 + i30 * z3,
+                                 i11 * z1 + i21 * z2 + i31 * z3,
+                                 i22 * z2 + i32 * z3,
+                                 i33 * z3)
+        if y is None:      # rank-deficient or ill-conditioned: the SVD pseudo-inverse
+            A = np.zeros((4, n + len(s0)))
+            A[0, :n], A[1, :n], A[2, :n] = a0, a1, a2
+            A[0, n:], A[1, n:], A[2, n:] = s0, s1, s2
+            A[3, :n] = 1.0
+            x = np.linalg.lstsq(A, np.array([r0, r1, r2, 0.0]), rcond=RCOND)[0].tolist()
+            return x[:n], x[n:]
+        y0, y1, y2, y3 = y
+        df = [x * y0 + y * y1 + z * y2 + y3 for x, y, z in zip(a0, a1, a2)]
+        u = [x * y0 + y * y1 + z * y2 for x, y, z in zip(s0, s1, s2)]
+        return df, u
 
     def slew(self, target: float, dt: float) -> float:
         lo, hi = self.s0_range
@@ -245,63 +378,78 @@ class TiltrotorAllocator:
         s_cmd = self.slew(target, dt)
         s = self.s0_meas if self.s0_meas is not None else s_cmd
         T = self.collective(F, s)
+        sn, cs = math.sin(s), math.cos(s)
         va = wrench.air_vel_frd_m_s
-        v_ax = max(0.0, va[0] * math.sin(s) - va[2] * math.cos(s))      # v^a . d(s)
-        f_lo, f_hi = (self.thrust_at(self.w_min, v_ax), self.thrust_at(self.w_max, v_ax)) \
-            if v_ax > 0.0 else (self.f_lo, self.f_hi)
+        v_ax = max(0.0, va[0] * sn - va[2] * cs)      # v^a . d(s)
+        if v_ax > 0.0:
+            f_lo, f_hi = self._thrusts(self._wminl, v_ax), self._thrusts(self._wmaxl, v_ax)
+        else:
+            f_lo, f_hi = self._flol, self._fhil
         # with inflow the drag torque per newton depends on J, i.e. on the speeds the split
         # gives: a fixed point, started from the last frame's speeds (two passes a frame)
-        bs = self.model.surface_columns(va)
-        adv = v_ax > 0.0 and any(k is not None for k in self.k_torque)
+        bs = self.model.surface_rows(va)
+        adv = v_ax > 0.0 and self._adv_torque
         prev = self._w_prev
-        ratio = self.drag_ratio(prev, v_ax) if adv and prev is not None else None
+        ratio = self._ratios(prev, v_ax) if adv and prev is not None else None
+        t0, t1, t2 = wrench.torque_frd_nm
         for k in range(2 if adv else 1):
-            df, u = self.split_torque(wrench.torque_frd_nm, s, va, T, ratio, bs)
+            df, u = self._split(t0, t1, t2, sn, cs, T, ratio, bs)
             f, k_t, k_f, cut = self._limit(T, df, f_lo, f_hi)
-            w = self.speeds_for(f, v_ax, prev)
+            w = self._speeds(f, v_ax, prev, f_lo, f_hi)
             if adv and k == 0:
-                ratio, prev = self.drag_ratio(w, v_ax), w
+                ratio, prev = self._ratios(w, v_ax), w
         self._w_prev = w
-        lo = np.array([r[0] for r in self.surf_range])
-        hi = np.array([r[1] for r in self.surf_range])
-        u_c = np.clip(u, lo, hi)
-        sat = cut or k_t < 0.999 or bool(np.any(np.abs(u_c - u) > 1e-9))
-        self.last_surface_rad = u_c
-        self.last_thrust_n = f
-        speeds = tuple(float(x) for x in w)
-        servos = tuple(s_cmd for _ in range(self.n_servos))
+        u_c = []
+        sat = cut or k_t < 0.999
+        for x, lo, hi in zip(u, self._surf_lo, self._surf_hi):
+            xc = lo if x < lo else (hi if x > hi else x)
+            if abs(xc - x) > 1e-9:
+                sat = True
+            u_c.append(xc)
+        self.last_surface_rad[:] = u_c
+        self.last_thrust_n[:] = f
+        speeds = tuple(w)
+        servos = (s_cmd,) * self.n_servos
         out = ActuatorCommand(t, speeds, self._pwm(speeds, servos, u_c), servos, ())
         wmax = self.rotor_max_speed
         pct = int(100 * max(speeds[i] / wmax[i] for i in range(self.n)))
-        status = AllocatorStatus(t, sat, (k_f, 1.0, k_f, k_t, k_t, k_t), float(np.sum(f)), pct,
+        status = AllocatorStatus(t, sat, (k_f, 1.0, k_f, k_t, k_t, k_t), sum(f), pct,
                                  fb.failed, fb.detected, fb.suspected)
         return out, status
 
-    def _limit(self, T: float, df: np.ndarray, lo: np.ndarray, hi: np.ndarray
-               ) -> tuple[np.ndarray, float, float, bool]:
+    def _limit(self, T: float, df, lo, hi) -> tuple[list, float, float, bool]:
         """Rotor thrusts T/n + k df within [lo, hi]: the collective shifts first (attitude
         before thrust, as ArduCopter), then the offsets scale; (f, k_torque, k_force, cut)."""
         base = T / self.n
-        span = float(np.max(df) - np.min(df))
-        room = float(np.min(hi - lo))
+        span = max(df) - min(df)
+        room = min(map(sub, hi, lo))
         k = 1.0 if span <= room else room / span
-        d = k * df
-        c_lo = float(np.max(lo - d))
-        c_hi = float(np.min(hi - d))
-        c = min(c_hi, max(c_lo, base))
-        f = np.clip(c + d, lo, hi)
-        k_f = min(1.0, c / base) if base > 1e-9 else 1.0
+        d = df if k == 1.0 else [k * x for x in df]
+        c_lo = max(map(sub, lo, d))
+        c_hi = min(map(sub, hi, d))
+        c = c_lo if base < c_lo else base
+        if c_hi < c:
+            c = c_hi
+        f = []
+        for x, lo_, hi_ in zip(d, lo, hi):
+            v = c + x
+            if v < lo_:
+                v = lo_
+            if v > hi_:
+                v = hi_
+            f.append(v)
+        k_f = (1.0 if c >= base else c / base) if base > 1e-9 else 1.0
         return f, k, k_f, abs(c - base) > 1e-6 * max(1.0, base) or k < 1.0
 
     def _pwm(self, speeds, servos, surf) -> tuple[float, ...]:
         out = [0.0] * self.n_channels
-        for i, ch in enumerate(self.rotor_channels):
+        for i, (ch, wm) in enumerate(self._rotor_pwm):
             wv = speeds[i]
-            out[ch] = throttle_to_pwm(wv / self.rotor_max_speed[i]) if wv > 0 else 1000.0
-        for j, ch in enumerate(self.servo_channels):
-            out[ch] = self.servo_pwm[j].angle_to_pwm(servos[j])
-        for k, ch in enumerate(self.surf_channels):
-            out[ch] = self.surf_pwm[k].angle_to_pwm(float(surf[k]))
+            out[ch] = throttle_to_pwm(wv / wm) if wv > 0 else 1000.0
+        for j, (ch, pw) in enumerate(self._servo_pwm):
+            out[ch] = pw.angle_to_pwm(servos[j])
+        for k, (ch, pw) in enumerate(self._surf_pwm):
+            out[ch] = pw.angle_to_pwm(float(surf[k]))
         return tuple(out)
 
     def idle(self, time_s: float, armed: bool, fb: ActuatorFeedback | None = None
@@ -313,7 +461,7 @@ class TiltrotorAllocator:
         self.s0_cmd = 0.0
         w = tuple(float(x) for x in self.w_arm) if armed else (0.0,) * self.n
         servos = (0.0,) * self.n_servos
-        surf = np.zeros(len(self.surf_channels))
+        surf = (0.0,) * len(self.surf_channels)
         out = ActuatorCommand(time_s, w, self._pwm(w, servos, surf), servos, ())
         wmax = self.rotor_max_speed
         pct = int(100 * max(w[i] / wmax[i] for i in range(self.n)))

@@ -104,6 +104,13 @@ class AeroModel:
         for j, p in enumerate(ps):
             if p.channel is not None:
                 self._chmap[self.channels.index(p.channel), j] = p.ratio
+        # the controlled panels as plain floats for surface_rows (the allocation's per-frame
+        # path: a handful of panels, where numpy's per-call overhead is the cost)
+        self._ctl_panels = tuple(
+            (self.channels.index(p.channel), p.ratio, *map(float, p.c), *map(float, p.n),
+             *map(float, self._rC[j]), *map(float, self._rN[j]), *map(float, p.s),
+             0.5 * RHO * p.area, p.chord, p.cla * p.tau, p.cmd, p.stall)
+            for j, p in enumerate(ps) if p.channel is not None)
         self._lift1 = None
 
     def _attached(self, sa, ca):
@@ -153,6 +160,32 @@ class AeroModel:
         tp = (k * sa)[:, None] * self._rC - (k * ca)[:, None] * self._rN \
             + (qs * self._chord * cmd)[:, None] * self._S
         return tp.T @ self._chmap.T
+
+    def surface_rows(self, v_frd) -> tuple[list, list, list]:
+        """surface_columns(v_frd) as three row lists of floats (roll, pitch, yaw torque per
+        radian of each channel), computed per controlled panel in scalar arithmetic."""
+        m = len(self.channels)
+        r0, r1, r2 = [0.0] * m, [0.0] * m, [0.0] * m
+        vx, vy, vz = float(v_frd[0]), float(v_frd[1]), float(v_frd[2])
+        atan2, sin, cos, exp = math.atan2, math.sin, math.cos, math.exp
+        for (j, ratio, cx, cy, cz, nx, ny, nz, rcx, rcy, rcz, rnx, rny, rnz, sx, sy, sz,
+             hq, chord, clat, cmd, stall) in self._ctl_panels:
+            vc = cx * vx + cy * vy + cz * vz
+            vn = nx * vx + ny * vy + nz * vz
+            a = atan2(vn, vc)
+            sa, ca = sin(a), cos(a)
+            if ca > 0.0:
+                x = min(50.0, max(-50.0, STALL_SHARPNESS * (abs(atan2(sa, ca)) - stall)))
+                w = 1.0 / (1.0 + exp(x))
+            else:
+                w = 0.0
+            qs = hq * (vc * vc + vn * vn)
+            k = qs * (w * clat * ca * ca)
+            ks, kc, km = ratio * (k * sa), ratio * (k * ca), ratio * (qs * chord * (w * cmd))
+            r0[j] += ks * rcx - kc * rnx + km * sx
+            r1[j] += ks * rcy - kc * rny + km * sy
+            r2[j] += ks * rcz - kc * rnz + km * sz
+        return r0, r1, r2
 
     def lift_curve(self, speed: float) -> tuple[float, float]:
         """(L(0), dL/d alpha) [N, N/rad] of the model at airspeed `speed`, wings level: what
