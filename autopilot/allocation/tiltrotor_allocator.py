@@ -37,7 +37,8 @@ x = A^T (A A^T)^-1 rhs through a 4 x 4 Cholesky factor, used where A is well con
 RCOND and the normal equations lose nothing measurable); elsewhere (the tilt at 90 deg with no
 airspeed: rank 3) numpy's SVD lstsq as the docstring says. Step 5's Newton starts from the
 last frame's speeds (the second fixed-point pass from the first's), its bracket from the
-frame's thrusts at MOT_SPIN_MIN/MAX.
+frame's thrusts at MOT_SPIN_MIN/MAX, and it ends on a residual below 1e-9 of the thrust or
+after a step below NEWTON_DONE of the speed (the error then ~(step/W)^2, far below the first).
 """
 from __future__ import annotations
 
@@ -55,6 +56,7 @@ from sitl.jsonlink import throttle_to_pwm
 VERTICAL_WEIGHT = 4.0
 RCOND = 1e-9
 KAPPA_MAX = 1e7        # bound on cond(A A^T) for the Cholesky path of step 3 (else SVD lstsq)
+NEWTON_DONE = 3e-6     # step 5: a Newton step below this fraction of W ends the iteration
 
 
 class TiltrotorAllocator:
@@ -140,10 +142,13 @@ class TiltrotorAllocator:
         out = [b * x * x for b, x in zip(self._bl, w)]
         if v_axial <= 0.0:
             return out
-        for i, k in enumerate(self.k_thrust):
+        pv = math.pi * v_axial
+        for i, (k, rad) in enumerate(zip(self.k_thrust, self._radl)):
             if k is not None:
-                j = math.pi * v_axial / (max(w[i], 1e-6) * self._radl[i])
-                out[i] *= max(0.0, 1.0 + j * (k[0] + j * (k[1] + j * k[2])))
+                x = w[i]
+                j = pv / ((x if x > 1e-6 else 1e-6) * rad)
+                r = 1.0 + j * (k[0] + j * (k[1] + j * k[2]))
+                out[i] *= r if r > 0.0 else 0.0
         return out
 
     def speeds_for(self, f, v_axial: float, guess=None) -> np.ndarray:
@@ -198,8 +203,15 @@ class TiltrotorAllocator:
                     lo = x
                 if abs(gx) < tol:
                     break
-                xn = x - gx / dg if dg > 0.0 else lo - 1.0
-                x = xn if lo < xn < hi else 0.5 * (lo + hi)
+                if dg > 0.0:
+                    step = gx / dg
+                    xn = x - step
+                    if lo < xn < hi:
+                        x = xn
+                        if abs(step) < NEWTON_DONE * x:
+                            break      # quadratic convergence: the residual is now ~1e-11 f
+                        continue
+                x = 0.5 * (lo + hi)
             w.append(x)
         return w
 
@@ -229,14 +241,26 @@ class TiltrotorAllocator:
         out = [1.0] * self.n
         if v_axial <= 0.0:
             return out
-        for i in range(self.n):
-            kt, kq = self.k_thrust[i], self.k_torque[i]
+        pv = math.pi * v_axial
+        for i, (kt, kq, rad) in enumerate(zip(self.k_thrust, self.k_torque, self._radl)):
             if kt is None and kq is None:
                 continue
-            j = math.pi * v_axial / (max(w[i], 1e-6) * self._radl[i])
-            ft = 1.0 if kt is None else max(0.0, 1.0 + j * (kt[0] + j * (kt[1] + j * kt[2])))
-            fq = 1.0 if kq is None else max(0.0, 1.0 + j * (kq[0] + j * (kq[1] + j * kq[2])))
-            out[i] = min(4.0, fq / ft) if ft > 0.25 else min(4.0, fq / 0.25)
+            x = w[i]
+            j = pv / ((x if x > 1e-6 else 1e-6) * rad)
+            if kt is None:
+                ft = 1.0
+            else:
+                ft = 1.0 + j * (kt[0] + j * (kt[1] + j * kt[2]))
+                if ft < 0.0:
+                    ft = 0.0
+            if kq is None:
+                fq = 1.0
+            else:
+                fq = 1.0 + j * (kq[0] + j * (kq[1] + j * kq[2]))
+                if fq < 0.0:
+                    fq = 0.0
+            q = fq / ft if ft > 0.25 else fq / 0.25
+            out[i] = q if q < 4.0 else 4.0
         return out
 
     def collective(self, force_frd, s: float) -> float:

@@ -175,8 +175,8 @@ class AeroModel:
             a = atan2(vn, vc)
             sa, ca = sin(a), cos(a)
             if ca > 0.0:
-                x = min(50.0, max(-50.0, STALL_SHARPNESS * (abs(atan2(sa, ca)) - stall)))
-                w = 1.0 / (1.0 + exp(x))
+                x = STALL_SHARPNESS * (abs(atan2(sa, ca)) - stall)
+                w = 1.0 / (1.0 + exp(50.0 if x > 50.0 else (-50.0 if x < -50.0 else x)))
             else:
                 w = 0.0
             qs = hq * (vc * vc + vn * vn)
