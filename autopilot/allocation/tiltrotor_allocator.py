@@ -43,7 +43,7 @@ after a step below NEWTON_DONE of the speed (the error then ~(step/W)^2, far bel
 from __future__ import annotations
 
 import math
-from operator import sub
+from operator import itemgetter, sub, truediv
 
 import numpy as np
 
@@ -110,6 +110,10 @@ class TiltrotorAllocator:
         self._surf_hi = tuple(float(r[1]) for r in self.surf_range)
         self._rotor_pwm = tuple(zip(self.rotor_channels, self.rotor_max_speed))
         self._servo_pwm = tuple(zip(self.servo_channels, self.servo_pwm))
+        self._servo_maps = tuple(dict.fromkeys(self.servo_pwm))    # distinct PwmMaps
+        self._servo_groups = tuple((pw, tuple(ch for ch, p in self._servo_pwm if p == pw))
+                                   for pw in self._servo_maps)
+        self._s0_get = itemgetter(*self.s0_servos) if self.n > 1 else None
         self._surf_pwm = tuple(zip(self.surf_channels, self.surf_pwm))
         self.set_limits(spin_min, spin_max, spin_arm)
         self.reset()
@@ -131,6 +135,7 @@ class TiltrotorAllocator:
         self._wmaxl = tuple(float(x) for x in self.w_max)
         self._flol = tuple(float(x) for x in self.f_lo)
         self._fhil = tuple(float(x) for x in self.f_hi)
+        self._room = min(map(sub, self._fhil, self._flol))
 
     # ---------------------------------------------------------------- propeller model
     def thrust_at(self, w, v_axial: float) -> np.ndarray:
@@ -150,6 +155,23 @@ class TiltrotorAllocator:
                 r = 1.0 + j * (k[0] + j * (k[1] + j * k[2]))
                 out[i] *= r if r > 0.0 else 0.0
         return out
+
+    def _thrust_limits(self, v_axial: float) -> tuple[list, list, float]:
+        """(thrusts at w_min, thrusts at w_max, the smallest span between them) at this
+        axial inflow: _thrusts of both in one loop."""
+        lo, hi = list(self._flol), list(self._fhil)
+        pv = math.pi * v_axial
+        for i, (k, rad, wl, wh) in enumerate(zip(self.k_thrust, self._radl, self._wminl,
+                                                  self._wmaxl)):
+            if k is not None:
+                k0, k1, k2 = k
+                j = pv / ((wl if wl > 1e-6 else 1e-6) * rad)
+                r = 1.0 + j * (k0 + j * (k1 + j * k2))
+                lo[i] *= r if r > 0.0 else 0.0
+                j = pv / ((wh if wh > 1e-6 else 1e-6) * rad)
+                r = 1.0 + j * (k0 + j * (k1 + j * k2))
+                hi[i] *= r if r > 0.0 else 0.0
+        return lo, hi, min(map(sub, hi, lo))
 
     def speeds_for(self, f, v_axial: float, guess=None) -> np.ndarray:
         """Rotor speeds [rad/s] giving thrusts f [N] at axial inflow v_axial (step 5), within
@@ -294,9 +316,22 @@ class TiltrotorAllocator:
                             math.cos(s), float(collective), ratio, rows)
         return np.array(df), np.array(u)
 
-    def _split(self, t0, t1, t2, sn, cs, T, ratio, bs) -> tuple[list, list]:
+    @staticmethod
+    def _surface_gram(bs) -> tuple[float, ...]:
+        """The surface columns' part of A A^T: (00, 11, 22, 10, 20, 21)."""
+        g00 = g11 = g22 = g10 = g20 = g21 = 0.0
+        for x, y, z in zip(*bs):
+            g00 += x * x
+            g11 += y * y
+            g22 += z * z
+            g10 += y * x
+            g20 += z * x
+            g21 += z * y
+        return g00, g11, g22, g10, g20, g21
+
+    def _split(self, t0, t1, t2, sn, cs, T, ratio, bs, sg=None) -> tuple[list, list]:
         """split_torque on floats: sn, cs the tilt's sine and cosine, ratio the drag ratios
-        (None: 1), bs the surface columns as three rows."""
+        (None: 1), bs the surface columns as three rows, sg their _surface_gram."""
         n = self.n
         kd = self._kdl if ratio is None else [a * b for a, b in zip(self._kdl, ratio)]
         a0, a1, a2 = [], [], []
@@ -318,13 +353,15 @@ class TiltrotorAllocator:
             m31 += y
             m32 += z
         s0, s1, s2 = bs
-        for x, y, z in zip(s0, s1, s2):
-            m00 += x * x
-            m11 += y * y
-            m22 += z * z
-            m10 += y * x
-            m20 += z * x
-            m21 += z * y
+        if sg is None:
+            sg = self._surface_gram(bs)
+        g00, g11, g22, g10, g20, g21 = sg
+        m00 += g00
+        m11 += g11
+        m22 += g22
+        m10 += g10
+        m20 += g20
+        m21 += g21
         m33 = float(n)
         c = T / n
         r0 = t0 - m30 * c
@@ -390,8 +427,10 @@ class TiltrotorAllocator:
     # ---------------------------------------------------------------- the stage
     def allocate(self, wrench: Wrench, phase: FlightPhase, fb: ActuatorFeedback,
                  motors: MotorState) -> tuple[ActuatorCommand, AllocatorStatus]:
-        if fb.servo_angle_rad and len(fb.servo_angle_rad) >= self.n_servos:
-            self.s0_meas = sum(fb.servo_angle_rad[j] for j in self.s0_servos) / self.n
+        fbs = fb.servo_angle_rad
+        if fbs and len(fbs) >= self.n_servos:
+            self.s0_meas = (sum(self._s0_get(fbs)) if self._s0_get is not None
+                            else fbs[self.s0_servos[0]]) / self.n
         if motors is not MotorState.RUN:
             return self.idle(wrench.time_s, motors is MotorState.SPIN_ARM, fb)
         t = wrench.time_s
@@ -406,19 +445,20 @@ class TiltrotorAllocator:
         va = wrench.air_vel_frd_m_s
         v_ax = max(0.0, va[0] * sn - va[2] * cs)      # v^a . d(s)
         if v_ax > 0.0:
-            f_lo, f_hi = self._thrusts(self._wminl, v_ax), self._thrusts(self._wmaxl, v_ax)
+            f_lo, f_hi, room = self._thrust_limits(v_ax)
         else:
-            f_lo, f_hi = self._flol, self._fhil
+            f_lo, f_hi, room = self._flol, self._fhil, self._room
         # with inflow the drag torque per newton depends on J, i.e. on the speeds the split
         # gives: a fixed point, started from the last frame's speeds (two passes a frame)
         bs = self.model.surface_rows(va)
+        sg = self._surface_gram(bs)
         adv = v_ax > 0.0 and self._adv_torque
         prev = self._w_prev
         ratio = self._ratios(prev, v_ax) if adv and prev is not None else None
         t0, t1, t2 = wrench.torque_frd_nm
         for k in range(2 if adv else 1):
-            df, u = self._split(t0, t1, t2, sn, cs, T, ratio, bs)
-            f, k_t, k_f, cut = self._limit(T, df, f_lo, f_hi)
+            df, u = self._split(t0, t1, t2, sn, cs, T, ratio, bs, sg)
+            f, k_t, k_f, cut = self._limit(T, df, f_lo, f_hi, room)
             w = self._speeds(f, v_ax, prev, f_lo, f_hi)
             if adv and k == 0:
                 ratio, prev = self._ratios(w, v_ax), w
@@ -434,19 +474,20 @@ class TiltrotorAllocator:
         self.last_thrust_n[:] = f
         speeds = tuple(w)
         servos = (s_cmd,) * self.n_servos
-        out = ActuatorCommand(t, speeds, self._pwm(speeds, servos, u_c), servos, ())
-        wmax = self.rotor_max_speed
-        pct = int(100 * max(speeds[i] / wmax[i] for i in range(self.n)))
+        out = ActuatorCommand(t, speeds, self._pwm_same_servos(speeds, s_cmd, u_c), servos, ())
+        pct = int(100 * max(map(truediv, speeds, self.rotor_max_speed)))
         status = AllocatorStatus(t, sat, (k_f, 1.0, k_f, k_t, k_t, k_t), sum(f), pct,
                                  fb.failed, fb.detected, fb.suspected)
         return out, status
 
-    def _limit(self, T: float, df, lo, hi) -> tuple[list, float, float, bool]:
+    def _limit(self, T: float, df, lo, hi, room=None) -> tuple[list, float, float, bool]:
         """Rotor thrusts T/n + k df within [lo, hi]: the collective shifts first (attitude
-        before thrust, as ArduCopter), then the offsets scale; (f, k_torque, k_force, cut)."""
+        before thrust, as ArduCopter), then the offsets scale; (f, k_torque, k_force, cut).
+        room: min(hi - lo) if known."""
         base = T / self.n
         span = max(df) - min(df)
-        room = min(map(sub, hi, lo))
+        if room is None:
+            room = min(map(sub, hi, lo))
         k = 1.0 if span <= room else room / span
         d = df if k == 1.0 else [k * x for x in df]
         c_lo = max(map(sub, lo, d))
@@ -464,6 +505,20 @@ class TiltrotorAllocator:
             f.append(v)
         k_f = (1.0 if c >= base else c / base) if base > 1e-9 else 1.0
         return f, k, k_f, abs(c - base) > 1e-6 * max(1.0, base) or k < 1.0
+
+    def _pwm_same_servos(self, speeds, servo: float, surf) -> tuple[float, ...]:
+        """_pwm with every servo at the same angle (each distinct PWM map evaluated once)."""
+        out = [0.0] * self.n_channels
+        for i, (ch, wm) in enumerate(self._rotor_pwm):
+            wv = speeds[i]
+            out[ch] = throttle_to_pwm(wv / wm) if wv > 0 else 1000.0
+        for pw, chans in self._servo_groups:
+            v = pw.angle_to_pwm(servo)
+            for ch in chans:
+                out[ch] = v
+        for k, (ch, pw) in enumerate(self._surf_pwm):
+            out[ch] = pw.angle_to_pwm(surf[k])
+        return tuple(out)
 
     def _pwm(self, speeds, servos, surf) -> tuple[float, ...]:
         out = [0.0] * self.n_channels
