@@ -84,9 +84,19 @@ def run_sequence():
     return rows
 
 
-def test_allocate_matches_the_recorded_reference():
+def test_allocate_matches_the_recorded_reference(monkeypatch):
     ref = json.loads(DATA.read_text())["rows"]
+    calls = []
+    lstsq = np.linalg.lstsq
+
+    def spy(*a, **k):
+        calls.append(1)
+        return lstsq(*a, **k)
+    monkeypatch.setattr(np.linalg, "lstsq", spy)
     got = run_sequence()
+    # both ways of the torque split ran: the SVD where the tilt is at 90 deg at rest (rank 3),
+    # the Cholesky of A A^T elsewhere
+    assert 0 < len(calls) < 0.05 * 7.2 * RATE_HZ
     assert len(got) == len(ref)
     for r, g in zip(ref, got):
         where = f"t = {r['t']:.3f} s"
