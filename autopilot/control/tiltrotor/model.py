@@ -111,6 +111,12 @@ class AeroModel:
              *map(float, self._rC[j]), *map(float, self._rN[j]), *map(float, p.s),
              0.5 * RHO * p.area, p.chord, p.cla * p.tau, p.cmd, p.stall)
             for j, p in enumerate(ps) if p.channel is not None)
+        self._all_panels = tuple(
+            (*map(float, p.c), *map(float, p.n), *map(float, self._rC[j]),
+             *map(float, self._rN[j]), *map(float, p.s), 0.5 * RHO * p.area, p.chord, p.cl0,
+             p.cla, p.k_ind, p.cd0, p.cdfp, p.cm0, p.stall)
+            for j, p in enumerate(ps))
+        self._drag3 = tuple(float(x) for x in self.body_drag)
         self._lift1 = None
 
     def _attached(self, sa, ca):
@@ -126,24 +132,41 @@ class AeroModel:
         return np.sin(a), np.cos(a), qs
 
     def wrench(self, v_frd) -> tuple[np.ndarray, np.ndarray]:
-        """(F_0, Gamma_0) in body axes at body air velocity v_frd (seed §3.1, surfaces neutral)."""
-        v = np.asarray(v_frd, float)
-        f = -self.body_drag * v * np.abs(v)
-        if not self.panels:
-            return f, np.zeros(3)
-        sa, ca, qs = self._flow(v)
-        w = self._attached(sa, ca)
-        cla = self._cl0 * ca + self._cla * sa * ca
-        cl = w * cla + (1.0 - w) * 2.0 * sa * np.abs(sa) * ca
-        cd = self._cd0 + w * self._kind * cla * cla + self._cdfp * sa * sa
-        cm = self._cm0 * ca * ca
-        # lift along sin(a) c - cos(a) n (perpendicular to v in the (c, n) plane, -n at a = 0),
-        # drag along -(cos(a) c + sin(a) n)
-        kc = qs * (cl * sa - cd * ca)
-        kn = qs * (-cl * ca - cd * sa)
-        f = f + kc @ self._C + kn @ self._N
-        t = kc @ self._rC + kn @ self._rN + (qs * self._chord * cm) @ self._S
-        return f, t
+        """(F_0, Gamma_0) in body axes at body air velocity v_frd (seed §3.1, surfaces neutral);
+        per panel in scalar arithmetic (six panels: numpy's per-call overhead would be the
+        cost)."""
+        vx, vy, vz = v_frd.tolist() if isinstance(v_frd, np.ndarray) else map(float, v_frd)
+        dx, dy, dz = self._drag3
+        fx, fy, fz = -dx * vx * abs(vx), -dy * vy * abs(vy), -dz * vz * abs(vz)
+        tx = ty = tz = 0.0
+        atan2, sin, cos, exp = math.atan2, math.sin, math.cos, math.exp
+        for (cx, cy, cz, nx, ny, nz, rcx, rcy, rcz, rnx, rny, rnz, sx, sy, sz, hq, chord, cl0,
+             cla_, kind, cd0, cdfp, cm0, stall) in self._all_panels:
+            vc = cx * vx + cy * vy + cz * vz
+            vn = nx * vx + ny * vy + nz * vz
+            a = atan2(vn, vc)
+            sa, ca = sin(a), cos(a)
+            if ca > 0.0:
+                x = STALL_SHARPNESS * (abs(atan2(sa, ca)) - stall)
+                w = 1.0 / (1.0 + exp(50.0 if x > 50.0 else (-50.0 if x < -50.0 else x)))
+            else:
+                w = 0.0
+            qs = hq * (vc * vc + vn * vn)
+            cla = cl0 * ca + cla_ * sa * ca
+            cl = w * cla + (1.0 - w) * 2.0 * sa * abs(sa) * ca
+            cd = cd0 + w * kind * cla * cla + cdfp * sa * sa
+            # lift along sin(a) c - cos(a) n (perpendicular to v in the (c, n) plane, -n at
+            # a = 0), drag along -(cos(a) c + sin(a) n)
+            kc = qs * (cl * sa - cd * ca)
+            kn = qs * (-cl * ca - cd * sa)
+            km = qs * chord * (cm0 * ca * ca)
+            fx += kc * cx + kn * nx
+            fy += kc * cy + kn * ny
+            fz += kc * cz + kn * nz
+            tx += kc * rcx + kn * rnx + km * sx
+            ty += kc * rcy + kn * rny + km * sy
+            tz += kc * rcz + kn * rnz + km * sz
+        return np.array((fx, fy, fz)), np.array((tx, ty, tz))
 
     def surface_columns(self, v_frd) -> np.ndarray:
         """3 x n_channels: torque per radian of each control channel at v_frd (propto q; the
