@@ -207,7 +207,10 @@ class TiltrotorController:
         if not frozen and c.att_ki > 0.0:
             self._iR = np.clip(self._iR + eR * dt, -0.3, 0.3)
         J = self.J
-        tau = J * (-kR * eR - kw * w - kR * c.att_ki * self._iR) + np.cross(w, J * w)
+        jw = J * w
+        gyro = np.array((w[1] * jw[2] - w[2] * jw[1], w[2] * jw[0] - w[0] * jw[2],
+                         w[0] * jw[1] - w[1] * jw[0]))           # omega x J omega
+        tau = J * (-kR * eR - kw * w - kR * c.att_ki * self._iR) + gyro
         if c.limits.aero_ff:
             _, g0 = self.model.wrench(R.T @ v_air)
             tau = tau - g0
