@@ -47,7 +47,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from autopilot.control.tiltrotor.model import AeroModel
-from sitl.geometry import rot_x, rot_y, rot_z
 
 G = 9.80665
 E3 = np.array([0.0, 0.0, 1.0])
@@ -115,46 +114,66 @@ def wing_pitch(model: AeroModel, f_req_ned, v_air_ned, lim: ThrustVectorLimits
 
 def solve(model: AeroModel, f_req_ned, v_air_ned, yaw: float, lim: ThrustVectorLimits,
           passes: int = 3) -> ThrustVector:
-    """Steps 1-4 of the module docstring for one required force (NED, N)."""
+    """Steps 1-4 of the module docstring for one required force (NED, N). (Plain floats
+    inside: R_d = R_z(yaw) R_y(theta) R_x(phi) written out, the model through wrench_xyz.)"""
     f_req = np.asarray(f_req_ned, float)
     v_air = np.asarray(v_air_ned, float)
     theta_w, alpha_d, k = wing_pitch(model, f_req, v_air, lim)
     # braking pitch: up to Q_ANGLE_MAX in hover, the wing's AoA limit once it flies
-    _, _, gamma = air_path(v_air)
+    V, _, gamma = air_path(v_air)
     theta_hi = min(lim.angle_max, k * (gamma + lim.aoa_max) + (1.0 - k) * lim.angle_max)
-    Rz = rot_z(yaw)
-    f_h = Rz.T @ f_req
-    f0_ned = np.zeros(3)
-    R_d = Rz
+    fx, fy, fz = f_req.tolist()
+    vx, vy, vz = v_air.tolist()
+    cz, sz = math.cos(yaw), math.sin(yaw)
+    h0, h1, h2 = cz * fx + sz * fy, -sz * fx + cz * fy, fz          # f_h = R_z^T f_req
+    g0 = g1 = g2 = 0.0                                              # F_0 in NED
+    R = ((cz, -sz, 0.0), (sz, cz, 0.0), (0.0, 0.0, 1.0))
     theta = phi = 0.0
-    dl = model.lift_curve(float(np.linalg.norm(v_air)))[1] if k >= 1.0 else 0.0
+    dl = model.lift_curve(V)[1] if k >= 1.0 else 0.0
+    amax = lim.angle_max
     for i in range(max(1, passes)):
-        ft_h = f_h - Rz.T @ f0_ned                     # what the rotors must give (yaw frame)
-        theta_mc = math.atan2(-ft_h[0], max(-ft_h[2], 0.0))
-        theta = min(theta_hi, max(-lim.angle_max, max(theta_w, theta_mc)))
-        u = rot_y(theta).T @ f_h
-        phi = math.atan2(u[1], max(-u[2], 1e-6))
-        phi = min(lim.angle_max, max(-lim.angle_max, phi))
-        R_d = Rz @ rot_y(theta) @ rot_x(phi)
+        # what the rotors must give, in the yaw frame: f_h - R_z^T F_0
+        e0 = h0 - (cz * g0 + sz * g1)
+        e2 = h2 - g2
+        theta_mc = math.atan2(-e0, max(-e2, 0.0))
+        theta = min(theta_hi, max(-amax, max(theta_w, theta_mc)))
+        ct, st = math.cos(theta), math.sin(theta)
+        u1, u2 = h1, st * h0 + ct * h2                              # R_y(theta)^T f_h
+        phi = math.atan2(u1, max(-u2, 1e-6))
+        phi = min(amax, max(-amax, phi))
+        cp, sp = math.cos(phi), math.sin(phi)
+        R = ((cz * ct, cz * st * sp - sz * cp, cz * st * cp + sz * sp),
+             (sz * ct, sz * st * sp + cz * cp, sz * st * cp - cz * sp),
+             (-st, ct * sp, ct * cp))
         if lim.aero_ff:
-            f0_b, _ = model.wrench(R_d.T @ v_air)
-            f0_ned = R_d @ f0_b
+            (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
+            (b0, b1, b2), _ = model.wrench_xyz(r00 * vx + r10 * vy + r20 * vz,
+                                               r01 * vx + r11 * vy + r21 * vz,
+                                               r02 * vx + r12 * vy + r22 * vz)
+            g0 = r00 * b0 + r01 * b1 + r02 * b2
+            g1 = r10 * b0 + r11 * b1 + r12 * b2
+            g2 = r20 * b0 + r21 * b1 + r22 * b2
             if dl > 1e-9 and theta == theta_w and i < passes - 1:
                 # the wing flies this pitch: correct the linear fit with the model's own force
                 # at R_d (its nonlinear terms, the tail, a bank) so that what is left to the
                 # rotors has no body-z component (rz > 0, down, is beyond s_0 = 90 deg; rz < 0
                 # is lift the wing can take): the rotors push along x, the wing the rest
-                rz = float((f_req - f0_ned) @ R_d[:, 2])
+                rz = (fx - g0) * r02 + (fy - g1) * r12 + (fz - g2) * r22
                 a_new = alpha_d - rz / dl
                 a_new = min(lim.aoa_max, max(lim.aoa_min, a_new))
                 theta_w += a_new - alpha_d
                 alpha_d = a_new
-    fb = R_d.T @ (f_req - f0_ned)
-    s0 = math.atan2(fb[0], -fb[2])
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
+    d0, d1, d2 = fx - g0, fy - g1, fz - g2
+    fb0 = r00 * d0 + r10 * d1 + r20 * d2                            # R_d^T (F_req - F_0)
+    fb2 = r02 * d0 + r12 * d1 + r22 * d2
+    s0 = math.atan2(fb0, -fb2)
     s0 = min(lim.tilt_max, max(0.0, s0))
     # T_c >= thrust_min: a zero thrust has no direction, and the allocation slews the tilt to
     # the wrench's direction; braking beyond the drag (fb_x < 0, s_0 clipped to 0) must turn
     # the rotors up (ArduPlane's back transition) even while the wing still carries the weight
-    thrust = max(lim.thrust_min, fb[0] * math.sin(s0) - fb[2] * math.cos(s0))
-    force = thrust * np.array([math.sin(s0), 0.0, -math.cos(s0)])
-    return ThrustVector(R_d, phi, theta, yaw, s0, thrust, force, R_d.T @ f0_ned, alpha_d, k)
+    thrust = max(lim.thrust_min, fb0 * math.sin(s0) - fb2 * math.cos(s0))
+    force = np.array((thrust * math.sin(s0), 0.0, thrust * -math.cos(s0)))
+    f0_frd = np.array((r00 * g0 + r10 * g1 + r20 * g2, r01 * g0 + r11 * g1 + r21 * g2,
+                       r02 * g0 + r12 * g1 + r22 * g2))
+    return ThrustVector(np.array(R), phi, theta, yaw, s0, thrust, force, f0_frd, alpha_d, k)

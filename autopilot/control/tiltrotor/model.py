@@ -136,6 +136,12 @@ class AeroModel:
         per panel in scalar arithmetic (six panels: numpy's per-call overhead would be the
         cost)."""
         vx, vy, vz = v_frd.tolist() if isinstance(v_frd, np.ndarray) else map(float, v_frd)
+        f, t = self.wrench_xyz(vx, vy, vz)
+        return np.array(f), np.array(t)
+
+    def wrench_xyz(self, vx: float, vy: float, vz: float
+                   ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """wrench() on floats: ((F_x, F_y, F_z), (G_x, G_y, G_z))."""
         dx, dy, dz = self._drag3
         fx, fy, fz = -dx * vx * abs(vx), -dy * vy * abs(vy), -dz * vz * abs(vz)
         tx = ty = tz = 0.0
@@ -166,7 +172,7 @@ class AeroModel:
             tx += kc * rcx + kn * rnx + km * sx
             ty += kc * rcy + kn * rny + km * sy
             tz += kc * rcz + kn * rnz + km * sz
-        return np.array((fx, fy, fz)), np.array((tx, ty, tz))
+        return (fx, fy, fz), (tx, ty, tz)
 
     def surface_columns(self, v_frd) -> np.ndarray:
         """3 x n_channels: torque per radian of each control channel at v_frd (propto q; the
