@@ -1,17 +1,18 @@
 #!/usr/bin/env python3
-"""Microseconds per `TiltrotorAllocator.allocate` call in hover, transition and 14 m/s cruise,
-in CPU time of the process (time.process_time: less disturbed by the other processes of a
-shared machine).
+"""Microseconds per `TiltrotorAllocator.allocate` call in hover, transition and 14 m/s cruise
+(and per `TiltrotorController.update`, the stage before it), in CPU time of the process
+(time.process_time: less disturbed by the other processes of a shared machine).
 
     python benchmarks/tiltrotor_allocator.py [--rounds 3] [--repeat 5]
     python benchmarks/tiltrotor_allocator.py --compare /path/to/other/checkout
 
-The allocator's inputs (wrench, actuator feedback) are recorded once from the in-process closed
-loop (tests/unit/tiltrotor_sim.py: climb to 20 m, hover, forward transition to 14 m/s, cruise;
-about 9 s of wall time), then replayed into a fresh allocator: each window (hover 10-13 s,
-transition 17-20 s, cruise 30-36 s of flight) is run from the allocator's state at its start,
+The allocator's inputs (wrench, actuator feedback) and the controller's (estimate, setpoint,
+allocator status) are recorded once from the in-process closed loop (tests/unit/tiltrotor_sim.py:
+climb to 20 m, hover, forward transition to 14 m/s, cruise; about 9 s of wall time), then
+replayed into a fresh allocator and controller: each window (hover 10-13 s,
+transition 17-20 s, cruise 30-36 s of flight) is run from the stage's state at its start,
 `--repeat` times, and the best is printed (µs per call). `--compare TREE` replays the same
-recorded inputs through another checkout's allocator (e.g. a `git worktree` of an older commit)
+recorded inputs through another checkout's stages (e.g. a `git worktree` of an older commit)
 alternately with this one, several rounds, in one run on the same machine, and prints both
 (best of the rounds; the machine is shared: compare within one run).
 """
@@ -32,55 +33,74 @@ from pathlib import Path
 WINDOWS = {"hover": (10.0, 13.0), "transition": (17.0, 20.0), "cruise 14 m/s": (30.0, 36.0)}
 
 
-def record(t_end: float) -> list[tuple]:
-    """(wrench fields, feedback fields, motor state value) per frame of the closed loop."""
+def record(t_end: float) -> dict:
+    """Per frame of the closed loop: the allocator's inputs (wrench fields, feedback fields,
+    phase and motor state values) and the controller's (estimate, setpoint, allocator
+    status)."""
     from tests.unit.tiltrotor_sim import Profile, TiltrotorLoop, profile_setpoint
     lp = TiltrotorLoop()
     pr = Profile()
-    alloc = lp.alloc
     rows: list[tuple] = []
-    inner = alloc.allocate
+    ctl_rows: list[tuple] = []
+    alloc_inner, ctl_inner = lp.alloc.allocate, lp.ctl.update
 
     def spy(w, phase, fb, motors):
         rows.append((tuple(getattr(w, f.name) for f in dataclasses.fields(w)), tuple(fb),
                      int(phase), int(motors)))
-        return inner(w, phase, fb, motors)
-    alloc.allocate = spy
+        return alloc_inner(w, phase, fb, motors)
+
+    def spy_ctl(est, sp, status):
+        ctl_rows.append((est, sp, status))
+        return ctl_inner(est, sp, status)
+    lp.alloc.allocate, lp.ctl.update = spy, spy_ctl
     t, x_stop = 0.0, [0.0, 0.0]
     while t < t_end:
         fr, _ = lp.step(profile_setpoint(pr, t, x_stop))
         t = fr.time_s
-    return rows
+    return {"allocate": rows, "controller": ctl_rows}
 
 
-def measure(rows: list[tuple], repeat: int) -> dict:
-    from autopilot.allocation.tiltrotor_allocator import TiltrotorAllocator
-    from autopilot.params.store import ParamStore, load_schema
-    from autopilot.types import ActuatorFeedback, FlightPhase, MotorState, Wrench
-    from sitl.airframe import load_airframe
-    af = load_airframe("tiltrotor")
-    al = TiltrotorAllocator(af)
-    al.configure(ParamStore(load_schema(), af.parameters, None))
-    calls = [(Wrench(*w), FlightPhase(ph), ActuatorFeedback(*fb), MotorState(m))
-             for w, fb, ph, m in rows]
+def _windows(obj, step, calls: list[tuple], time_of, repeat: int) -> dict:
+    """µs per call of step(obj_copy, *call) in each window, from obj's state at its start."""
     out = {}
     k = 0
     for name, (t0, t1) in sorted(WINDOWS.items(), key=lambda kv: kv[1]):
-        while k < len(calls) and calls[k][0].time_s < t0:
-            al.allocate(*calls[k])
+        while k < len(calls) and time_of(calls[k]) < t0:
+            step(obj, *calls[k])
             k += 1
         j = k
-        while j < len(calls) and calls[j][0].time_s < t1:
+        while j < len(calls) and time_of(calls[j]) < t1:
             j += 1
         win = calls[k:j]
         best = float("inf")
         for _ in range(repeat):
-            a = copy.deepcopy(al)
+            a = copy.deepcopy(obj)
             c0 = time.process_time()
             for c in win:
-                a.allocate(*c)
+                step(a, *c)
             best = min(best, time.process_time() - c0)
         out[name] = 1e6 * best / max(1, len(win))
+    return out
+
+
+def measure(rec: dict, repeat: int) -> dict:
+    from autopilot.allocation.tiltrotor_allocator import TiltrotorAllocator
+    from autopilot.control.tiltrotor.controller import (TiltrotorController,
+                                                        tiltrotor_config_from_params)
+    from autopilot.params.store import ParamStore, load_schema
+    from autopilot.types import ActuatorFeedback, FlightPhase, MotorState, Wrench
+    from sitl.airframe import load_airframe
+    af = load_airframe("tiltrotor")
+    params = ParamStore(load_schema(), af.parameters, None)
+    al = TiltrotorAllocator(af)
+    al.configure(params)
+    calls = [(Wrench(*w), FlightPhase(ph), ActuatorFeedback(*fb), MotorState(m))
+             for w, fb, ph, m in rec["allocate"]]
+    out = {"TiltrotorAllocator.allocate": _windows(
+        al, TiltrotorAllocator.allocate, calls, lambda c: c[0].time_s, repeat)}
+    ctl = TiltrotorController(af, tiltrotor_config_from_params(params))
+    out["TiltrotorController.update"] = _windows(
+        ctl, TiltrotorController.update, rec["controller"], lambda c: c[0].time_s, repeat)
     return out
 
 
@@ -115,10 +135,11 @@ def main() -> int:
                                     "--repeat", str(a.repeat)], env=env, capture_output=True,
                                    text=True, cwd=tree, check=True)
                 runs[label].append(json.loads(r.stdout.strip().splitlines()[-1]))
-    print(f"{'TiltrotorAllocator.allocate':28s} " + " ".join(f"{k + ' [us]':>12s}" for k in trees))
-    for name in WINDOWS:
-        vals = [min(r[name] for r in runs[k]) for k in trees]
-        print(f"{name:28s} " + " ".join(f"{v:12.1f}" for v in vals))
+    for stage in runs[next(iter(trees))][0]:
+        print(f"{stage:28s} " + " ".join(f"{k + ' [us]':>12s}" for k in trees))
+        for name in WINDOWS:
+            vals = [min(r[stage][name] for r in runs[k]) for k in trees]
+            print(f"  {name:26s} " + " ".join(f"{v:12.1f}" for v in vals))
     return 0
 
 
