@@ -104,6 +104,19 @@ class AeroModel:
         for j, p in enumerate(ps):
             if p.channel is not None:
                 self._chmap[self.channels.index(p.channel), j] = p.ratio
+        # the controlled panels as plain floats for surface_rows (the allocation's per-frame
+        # path: a handful of panels, where numpy's per-call overhead is the cost)
+        self._ctl_panels = tuple(
+            (self.channels.index(p.channel), p.ratio, *map(float, p.c), *map(float, p.n),
+             *map(float, self._rC[j]), *map(float, self._rN[j]), *map(float, p.s),
+             0.5 * RHO * p.area, p.chord, p.cla * p.tau, p.cmd, p.stall)
+            for j, p in enumerate(ps) if p.channel is not None)
+        self._all_panels = tuple(
+            (*map(float, p.c), *map(float, p.n), *map(float, self._rC[j]),
+             *map(float, self._rN[j]), *map(float, p.s), 0.5 * RHO * p.area, p.chord, p.cl0,
+             p.cla, p.k_ind, p.cd0, p.cdfp, p.cm0, p.stall)
+            for j, p in enumerate(ps))
+        self._drag3 = tuple(float(x) for x in self.body_drag)
         self._lift1 = None
 
     def _attached(self, sa, ca):
@@ -119,24 +132,47 @@ class AeroModel:
         return np.sin(a), np.cos(a), qs
 
     def wrench(self, v_frd) -> tuple[np.ndarray, np.ndarray]:
-        """(F_0, Gamma_0) in body axes at body air velocity v_frd (seed §3.1, surfaces neutral)."""
-        v = np.asarray(v_frd, float)
-        f = -self.body_drag * v * np.abs(v)
-        if not self.panels:
-            return f, np.zeros(3)
-        sa, ca, qs = self._flow(v)
-        w = self._attached(sa, ca)
-        cla = self._cl0 * ca + self._cla * sa * ca
-        cl = w * cla + (1.0 - w) * 2.0 * sa * np.abs(sa) * ca
-        cd = self._cd0 + w * self._kind * cla * cla + self._cdfp * sa * sa
-        cm = self._cm0 * ca * ca
-        # lift along sin(a) c - cos(a) n (perpendicular to v in the (c, n) plane, -n at a = 0),
-        # drag along -(cos(a) c + sin(a) n)
-        kc = qs * (cl * sa - cd * ca)
-        kn = qs * (-cl * ca - cd * sa)
-        f = f + kc @ self._C + kn @ self._N
-        t = kc @ self._rC + kn @ self._rN + (qs * self._chord * cm) @ self._S
-        return f, t
+        """(F_0, Gamma_0) in body axes at body air velocity v_frd (seed §3.1, surfaces neutral);
+        per panel in scalar arithmetic (six panels: numpy's per-call overhead would be the
+        cost)."""
+        vx, vy, vz = v_frd.tolist() if isinstance(v_frd, np.ndarray) else map(float, v_frd)
+        f, t = self.wrench_xyz(vx, vy, vz)
+        return np.array(f), np.array(t)
+
+    def wrench_xyz(self, vx: float, vy: float, vz: float
+                   ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """wrench() on floats: ((F_x, F_y, F_z), (G_x, G_y, G_z))."""
+        dx, dy, dz = self._drag3
+        fx, fy, fz = -dx * vx * abs(vx), -dy * vy * abs(vy), -dz * vz * abs(vz)
+        tx = ty = tz = 0.0
+        atan2, sin, cos, exp = math.atan2, math.sin, math.cos, math.exp
+        for (cx, cy, cz, nx, ny, nz, rcx, rcy, rcz, rnx, rny, rnz, sx, sy, sz, hq, chord, cl0,
+             cla_, kind, cd0, cdfp, cm0, stall) in self._all_panels:
+            vc = cx * vx + cy * vy + cz * vz
+            vn = nx * vx + ny * vy + nz * vz
+            a = atan2(vn, vc)
+            sa, ca = sin(a), cos(a)
+            if ca > 0.0:
+                x = STALL_SHARPNESS * (abs(atan2(sa, ca)) - stall)
+                w = 1.0 / (1.0 + exp(50.0 if x > 50.0 else (-50.0 if x < -50.0 else x)))
+            else:
+                w = 0.0
+            qs = hq * (vc * vc + vn * vn)
+            cla = cl0 * ca + cla_ * sa * ca
+            cl = w * cla + (1.0 - w) * 2.0 * sa * abs(sa) * ca
+            cd = cd0 + w * kind * cla * cla + cdfp * sa * sa
+            # lift along sin(a) c - cos(a) n (perpendicular to v in the (c, n) plane, -n at
+            # a = 0), drag along -(cos(a) c + sin(a) n)
+            kc = qs * (cl * sa - cd * ca)
+            kn = qs * (-cl * ca - cd * sa)
+            km = qs * chord * (cm0 * ca * ca)
+            fx += kc * cx + kn * nx
+            fy += kc * cy + kn * ny
+            fz += kc * cz + kn * nz
+            tx += kc * rcx + kn * rnx + km * sx
+            ty += kc * rcy + kn * rny + km * sy
+            tz += kc * rcz + kn * rnz + km * sz
+        return (fx, fy, fz), (tx, ty, tz)
 
     def surface_columns(self, v_frd) -> np.ndarray:
         """3 x n_channels: torque per radian of each control channel at v_frd (propto q; the
@@ -153,6 +189,32 @@ class AeroModel:
         tp = (k * sa)[:, None] * self._rC - (k * ca)[:, None] * self._rN \
             + (qs * self._chord * cmd)[:, None] * self._S
         return tp.T @ self._chmap.T
+
+    def surface_rows(self, v_frd) -> tuple[list, list, list]:
+        """surface_columns(v_frd) as three row lists of floats (roll, pitch, yaw torque per
+        radian of each channel), computed per controlled panel in scalar arithmetic."""
+        m = len(self.channels)
+        r0, r1, r2 = [0.0] * m, [0.0] * m, [0.0] * m
+        vx, vy, vz = float(v_frd[0]), float(v_frd[1]), float(v_frd[2])
+        atan2, sin, cos, exp = math.atan2, math.sin, math.cos, math.exp
+        for (j, ratio, cx, cy, cz, nx, ny, nz, rcx, rcy, rcz, rnx, rny, rnz, sx, sy, sz,
+             hq, chord, clat, cmd, stall) in self._ctl_panels:
+            vc = cx * vx + cy * vy + cz * vz
+            vn = nx * vx + ny * vy + nz * vz
+            a = atan2(vn, vc)
+            sa, ca = sin(a), cos(a)
+            if ca > 0.0:
+                x = STALL_SHARPNESS * (abs(atan2(sa, ca)) - stall)
+                w = 1.0 / (1.0 + exp(50.0 if x > 50.0 else (-50.0 if x < -50.0 else x)))
+            else:
+                w = 0.0
+            qs = hq * (vc * vc + vn * vn)
+            k = qs * (w * clat * ca * ca)
+            ks, kc, km = ratio * (k * sa), ratio * (k * ca), ratio * (qs * chord * (w * cmd))
+            r0[j] += ks * rcx - kc * rnx + km * sx
+            r1[j] += ks * rcy - kc * rny + km * sy
+            r2[j] += ks * rcz - kc * rnz + km * sz
+        return r0, r1, r2
 
     def lift_curve(self, speed: float) -> tuple[float, float]:
         """(L(0), dL/d alpha) [N, N/rad] of the model at airspeed `speed`, wings level: what
