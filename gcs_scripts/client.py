@@ -396,15 +396,25 @@ class Vehicle:
                     if exc.result is None:
                         continue
                     break                # answered: the vehicle does not list its modes
-                n = None
-                deadline = time.monotonic() + 2.0
-                while time.monotonic() < deadline and (n is None or len(got) < n):
-                    self.pump(0.05)
-                    if got:
-                        n = next(iter(got.values())).number_modes
+                self._collect_modes(got, 2.0)
                 break
+            # a burst's lost messages (a shared, busy UDP port drops datagrams) asked one by one
+            for _ in range(3):
+                n = next(iter(got.values())).number_modes if got else 0
+                missing = [i for i in range(1, n + 1) if i not in got]
+                if not missing:
+                    break
+                for i in missing:
+                    try:
+                        self.request_message(M.MAVLINK_MSG_ID_AVAILABLE_MODES, i)
+                    except CommandError:
+                        pass
+                self._collect_modes(got, 1.0)
         finally:
             self.listeners.remove(take)
+        n = next(iter(got.values())).number_modes if got else 0
+        if got and len(got) < n:
+            raise ClientError(f"AVAILABLE_MODES: {len(got)} of the vehicle's {n} modes came in")
         if got:
             self._modes = {param_name(m.mode_name): m.custom_mode for m in got.values()}
         else:
@@ -412,6 +422,14 @@ class Vehicle:
             table = mavutil.mode_mapping_byname(hb.type) if hb is not None else None
             self._modes = dict(table) if table else dict(ARDUCOPTER_MODES)
         return self._modes
+
+    def _collect_modes(self, got: dict, wall_s: float) -> None:
+        """Take in AVAILABLE_MODES until all `number_modes` are in `got` or `wall_s` passes."""
+        deadline = time.monotonic() + wall_s
+        while time.monotonic() < deadline:
+            if got and len(got) >= next(iter(got.values())).number_modes:
+                return
+            self.pump(0.05)
 
     def mode_number(self, mode: str | int) -> int:
         if isinstance(mode, int):

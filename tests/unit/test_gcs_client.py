@@ -61,11 +61,13 @@ class FakeVehicle:
     `boot_s` (advancing `rate` sim s per wall s); answers COMMAND_LONG."""
 
     def __init__(self, port: int, boot_s: float = 200.0, rate: float = 5.0, mode: int = 9,
-                 deny_mode_changes: int = 0, modes: dict[str, int] | None = None):
+                 deny_mode_changes: int = 0, modes: dict[str, int] | None = None,
+                 drop_from_burst: tuple[int, ...] = ()):
         self.m = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=1,
                                             source_component=1)
         self.boot_s, self.rate, self.mode = boot_s, rate, mode
         self.deny_mode_changes, self.modes = deny_mode_changes, modes
+        self.drop_from_burst = set(drop_from_burst)    # AVAILABLE_MODES indices a burst loses
         self.armed = False
         self.commands: list[tuple[int, list[float]]] = []
         self.stamps = True
@@ -112,8 +114,11 @@ class FakeVehicle:
                 result = M.MAV_RESULT_UNSUPPORTED
             else:
                 self.m.mav.command_ack_send(c.command, result)
+                index = int(p[1])                          # 0: all of them
                 for i, (name, num) in enumerate(self.modes.items(), 1):
-                    self.m.mav.available_modes_send(len(self.modes), i, 0, num, 0, name.encode())
+                    if (index == 0 and i not in self.drop_from_burst) or index == i:
+                        self.m.mav.available_modes_send(len(self.modes), i, 0, num, 0,
+                                                        name.encode())
                 return
         elif c.command == 31999:
             result = M.MAV_RESULT_UNSUPPORTED
@@ -189,6 +194,17 @@ def test_guided_before_prearm_after_a_landing(link):
     assert len(asked) == 3 and asked[-1][1] == ARDUCOPTER_MODES["GUIDED"]
     v.arm()
     assert fake.armed
+
+
+def test_modes_a_burst_lost_are_asked_for_one_by_one(link):
+    """A busy shared UDP port (sitl --count N) loses datagrams: the modes missing from the
+    burst are requested by index, not left out of the table."""
+    v, fake = link(mode=0, modes={"MANUAL": 0, "QHOVER": 18, "GUIDED": 15, "AUTO": 10},
+                   drop_from_burst=(2, 3))
+    assert v.modes() == {"MANUAL": 0, "QHOVER": 18, "GUIDED": 15, "AUTO": 10}
+    asked = [int(p[1]) for c, p in fake.commands
+             if c == M.MAV_CMD_REQUEST_MESSAGE and int(p[0]) == M.MAVLINK_MSG_ID_AVAILABLE_MODES]
+    assert asked == [0, 2, 3]
 
 
 def test_mode_names_come_from_the_vehicles_available_modes(link):
