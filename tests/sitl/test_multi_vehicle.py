@@ -58,7 +58,9 @@ def test_count_three_vehicles_flown_by_one_script_and_mavproxy(tmp_path):
     obs = Vehicle(f"udpin:127.0.0.1:{obs_port}", source_system=251, source_component=191)
     # vehicle k listens on udpin P + 10 k: the k-th claimed slot's first ground-station port
     listen = slots[0].gcs_port(0)
-    sitl = SitlProcess(tmp_path, instance=base, speedup=0, links=[obs_port, mp_port],
+    # paced: as fast as possible, three vehicles stream faster than one Python client per
+    # vehicle parses on 2 busy cores; its socket overflows and drops heartbeats at random
+    sitl = SitlProcess(tmp_path, instance=base, speedup=4, links=[obs_port, mp_port],
                        mavlink_urls=[f"udpin:127.0.0.1:{listen}"], extra=["--count", str(COUNT)])
     clients: list[Vehicle] = []
     mp = None
