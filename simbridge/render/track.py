@@ -11,6 +11,7 @@ import numpy as np
 from autopilot.logs import read_flight_log
 from simbridge.render.looks import PoseSample
 from sitl.airframe import AirframeError, load_airframe
+from sitl.components.surfaces import control_surfaces
 
 
 def airframe_of(header: dict, override: str | None = None):
@@ -67,6 +68,9 @@ class Track:
         n_joint = arm.n if arm is not None else 0
         self.joint = (np.asarray(rec["joint_angle"][:, :n_joint], float)   # version 3 on
                       if "joint_angle" in self.names and n_joint else None)
+        n_surf = len(control_surfaces(self.af.component("surfaces") or ()))
+        self.surface = (np.asarray(rec["surface_angle"][:, :n_surf], float)   # version 4 on
+                        if "surface_angle" in self.names and n_surf else None)
 
     @property
     def t_start(self) -> float:
@@ -103,6 +107,8 @@ class Track:
         kind_fields = {"record": r}
         if self.joint is not None:
             kind_fields["joint_angle_rad"] = self.joint[k]
+        if self.surface is not None:
+            kind_fields["surface_angle_rad"] = self.surface[k]
         return PoseSample(float(self.t[k]), tuple(float(x) for x in pos),
                           tuple(float(x) for x in q), self.servo[k], self.rotor[k],
                           kind_fields=kind_fields)

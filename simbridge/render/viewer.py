@@ -3,7 +3,7 @@ simulation.
 
 The viewer shows the render model (the physics' MJCF plus the looks), its own MjModel/MjData,
 posed from each stepped frame's JSON state (position, quaternion, "servos", "rpm", "joints"
-angles) exactly as a
+angles, "surfaces") exactly as a
 log record would pose it: the simulation's MjData is never handed to the viewer, so nothing the
 viewer does (dragging, pausing, its own physics keys) can change the simulation. The server calls
 `after_frame` after the frame's reply is sent, at most MAX_RATE_HZ times per wall second."""
@@ -23,10 +23,12 @@ def sample_from_state(state: dict) -> PoseSample:
     """A PoseSample of one simbridge JSON state dict (sitl.jsonlink keys)."""
     joints = state.get("joints") or {}
     angles = joints.get("angle") if isinstance(joints, dict) else None
+    kind_fields = {"joint_angle_rad": tuple(angles)} if angles else {}
+    if state.get("surfaces"):
+        kind_fields["surface_angle_rad"] = tuple(state["surfaces"])
     return PoseSample(float(state.get("timestamp", 0.0)), tuple(state["position"]),
                       tuple(state["quaternion"]), tuple(state.get("servos") or ()),
-                      tuple(state.get("rpm") or ()),
-                      kind_fields={"joint_angle_rad": tuple(angles)} if angles else {})
+                      tuple(state.get("rpm") or ()), kind_fields=kind_fields)
 
 
 class LiveViewer:

@@ -75,3 +75,17 @@ def hexarm_reach(state_dir):
     rec.detach()
     logs.close()
     return logs.paths()["flight"]
+
+
+DASH_START_S = 3.0       # about when the tiltrotor's dash starts in its log
+
+
+def tiltrotor_dash(state_dir):
+    """tiltrotor: take off to 2 m, then toward (40, 0) m for 5 s (~5 m/s airspeed at the end):
+    the ailerons, elevator and rudder deflect by several degrees."""
+    L, logs, rec = _start(state_dir, "tiltrotor", 2.0, 3.0)
+    assert L.commander.reposition((40.0, 0.0, -2.0), None, False).result == 0
+    rec.run_for(5.0)
+    rec.detach()
+    logs.close()
+    return logs.paths()["flight"]

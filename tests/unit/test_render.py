@@ -237,6 +237,97 @@ def test_a_log_without_joint_angles_renders_the_arm_at_rest(hexarm_log, tmp_path
     assert "at rest" not in p.stderr
 
 
+@pytest.fixture(scope="module")
+def tiltrotor_log(tmp_path_factory):
+    return render_flights.tiltrotor_dash(tmp_path_factory.mktemp("tiltrotor"))
+
+
+def test_tiltrotor_flaps_follow_the_logged_surface_angles(tiltrotor_log):
+    """tiltrotor dashing forward: the log carries the measured control-surface deflections
+    (version 4 `surface_angle`, ascending channel: both ailerons, elevator, rudder; NaN past
+    them), the posed render model's flap hinges equal them at every sampled video frame, and
+    each flap's trailing edge points where the deflection turns it: -c rotated by delta about
+    the span axis (toward +n for delta > 0), times the body attitude."""
+    import mujoco
+    from simbridge.render.looks.surfaces import joint_name, section_frame
+    from simbridge.render.scene import Poser, build_render_model
+    from simbridge.render.track import Track
+    from simbridge.render.video import iter_poses
+    from sitl.components.surfaces import control_surfaces
+    from sitl.geometry import quat_to_rot
+
+    tr = Track(tiltrotor_log)
+    af = tr.af
+    ctrl = control_surfaces(af.component("surfaces"))
+    assert [s.name for s in ctrl] == ["wing_l_out", "wing_r_out", "htail", "fin"]
+    sa = tr.rec["surface_angle"]
+    assert tr.header["version"] == 4
+    assert np.all(np.isfinite(sa[:, :4])) and np.all(np.isnan(sa[:, 4:]))
+    model = build_render_model(af)
+    poser = Poser(af, model)
+    assert "surfaces" not in poser.unposed and not poser.missing_fields(tr.names)
+    jid = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint_name(s)) for s in ctrl]
+    adr = [model.jnt_qposadr[j] for j in jid]
+    bid = [model.jnt_bodyid[j] for j in jid]
+    plan = tr.plan(render_flights.DASH_START_S, None, fps=10.0)
+    checked, seen = 0, []
+    for k, i, data in iter_poses(tr, plan, poser):
+        logged = sa[i][:4]
+        assert [data.qpos[a] for a in adr] == [float(x) for x in logged], f"frame {k}"
+        seen.append(np.asarray(logged, float))
+        rot = np.array(quat_to_rot(*tr.rec["true_q"][i])).reshape(3, 3)
+        for s, b, d in zip(ctrl, bid, logged):
+            c, sp, n = section_frame(s)
+            expect = rot @ (-c * math.cos(d) + n * math.sin(d))
+            trail = -data.xmat[b].reshape(3, 3)[:, 0]
+            assert np.allclose(trail, expect, atol=1e-6), (k, s.name, trail, expect)
+        checked += 1
+    assert checked == plan.n_frames >= 40
+    seen = np.degrees(np.array(seen))
+    assert np.all(np.abs(seen).max(axis=0) > 2.0), seen     # every surface visibly moved
+
+
+def test_a_log_without_surface_angles_renders_the_surfaces_at_rest(tiltrotor_log, tmp_path):
+    """A version-3 log (without the version-4 fields, `surface_angle` among them): the renderer
+    reads it, poses the flaps at 0 and says so once; the version-4 log says nothing of it."""
+    import json
+    import mujoco
+    from autopilot.logs.flight_log import read_header
+    from simbridge.render.looks.surfaces import joint_name
+    from simbridge.render.scene import Poser, build_render_model
+    from simbridge.render.track import Track
+    from simbridge.render.video import iter_poses
+    from sitl.components.surfaces import control_surfaces
+
+    h, _ = read_header(tiltrotor_log)
+    _, rec = read_flight_log(tiltrotor_log)
+    v4 = {"airspeed", "airspeed_from_sensor", "battery_voltage", "battery_current",
+          "battery_power", "surface_angle"}
+    old = [f for f in h["fields"] if f["name"] not in v4]
+    names = [f["name"] for f in old]
+    dt = np.dtype([(n, rec.dtype.fields[n][0]) for n in names])
+    path = tmp_path / "v3.flight"
+    path.write_bytes(json.dumps(dict(h, version=3, fields=old, record_size=dt.itemsize)).encode()
+                     + b"\n" + rec[names].astype(dt).tobytes())
+    tr = Track(path)
+    assert tr.surface is None and tr.sample(0).kind_fields.get("surface_angle_rad") is None
+    model = build_render_model(tr.af)
+    poser = Poser(tr.af, model)
+    assert poser.missing_fields(tr.names) == {"surfaces": ["surface_angle"]}
+    adr = [model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint_name(s))]
+           for s in control_surfaces(tr.af.component("surfaces"))]
+    for _, _, data in iter_poses(tr, tr.plan(render_flights.DASH_START_S, None, fps=2.0), poser):
+        assert [data.qpos[a] for a in adr] == [0.0] * 4
+    p = render(path, tmp_path / "v3.gif", "--start", "6", "--end", "6.3", "--size", "160x120",
+               "--fps", "10")
+    assert p.returncode == 0, p.stderr
+    assert p.stderr.count("has no surface_angle: surfaces drawn at rest") == 1, p.stderr
+    p = render(tiltrotor_log, tmp_path / "v4.gif", "--start", "6", "--end", "6.3", "--size",
+               "160x120", "--fps", "10")
+    assert p.returncode == 0, p.stderr
+    assert "surfaces drawn at rest" not in p.stderr and "surfaces yet" not in p.stderr, p.stderr
+
+
 def test_viewer_hook_leaves_the_simulation_alone():
     """A frame observer (the live viewer) sees every stepped state after the reply, and the
     simulation it watches steps exactly as without it."""
