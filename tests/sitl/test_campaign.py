@@ -134,20 +134,37 @@ def test_infra_error_is_retried_and_a_vehicle_failure_is_a_result(tmp_path, monk
     assert (tmp_path / "b" / r["log_dir"]).glob("state-*/logs/*.flight")   # kept: it failed
 
 
+def _as_from_a_shell() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+def _signal_state(pid: int | str = "self") -> str:
+    try:
+        lines = Path(f"/proc/{pid}/status").read_text().splitlines()
+    except OSError:
+        return "signal state unknown"
+    return ", ".join(x.replace("\t", " ") for x in lines if x.startswith(("SigBlk", "SigIgn")))
+
+
 def test_interrupted_campaign_resumes_only_what_is_missing(tmp_path):
     (tmp_path / "c.yaml").write_text(OFFLINE)
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "sitl.campaign.cli", "run", str(tmp_path / "c.yaml"),
            "--backend", "inline", "--out", str(out)]
     env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    # started as from a shell, where Ctrl-C reaches it: SIGINT at its default and unblocked
+    # (a disposition or mask the test worker carries would be inherited across exec, and
+    # Python installs no KeyboardInterrupt handler over an inherited SIG_IGN)
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                         env=env)
+                         env=env, preexec_fn=_as_from_a_shell)
     t0 = time.monotonic()
     while len(rows(out)) < 1 and time.monotonic() - t0 < 120:
         time.sleep(0.05)
+    sig = _signal_state(p.pid)
     p.send_signal(signal.SIGINT)
     first_out = p.communicate(timeout=60)[0]
-    assert p.returncode == 130, first_out
+    assert p.returncode == 130, f"{first_out}\n(the driver's {sig}; worker's {_signal_state()})"
     before = rows(out)
     assert 1 <= len(before) < 3, first_out
     r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
