@@ -35,10 +35,11 @@ def _mm(pattern, text):
 
 def test_figure8_ideal_actuators_truth(tmp_path):
     """The seed's own figure: max position error <= 0.25 mm after the initial transient.
-    Paced at 4x: the script streams the setpoints as positions come in, and as fast as
-    possible on a loaded machine its latency in simulated time (not the control) sets the
-    error (0.47 mm measured beside a parallel test run)."""
-    s = Sitl(tmp_path, speedup=4, airframe="biotetra_ideal")
+    In real time (1x, as the README's `sitl` runs): the script streams the setpoints as
+    positions come in, and its latency in simulated time, not the control, sets the error on a
+    loaded machine (0.47 mm as fast as possible and 0.41 mm at 4x beside parallel test runs;
+    0.016 mm at 4x on a quiet one)."""
+    s = Sitl(tmp_path, speedup=1, airframe="biotetra_ideal")
     try:
         r = _run("figure8.py", s, "--estimator", "truth", "--max-error", "0.00025",
                  "--plot", str(tmp_path / "figure8.png"))
